@@ -37,6 +37,11 @@ static int match_value_opt(const char *arg, const char *name, const char **inlin
         *inline_val = arg + n + 1;
         return 1;
     }
+    /* a short option with its value attached, as getopt allows: -j2, -oout.csv */
+    if (n == 2 && name[0] == '-' && name[1] != '-' && arg[0] == '-' && arg[1] == name[1] && arg[2]) {
+        *inline_val = arg + 2;
+        return 1;
+    }
     return 0;
 }
 

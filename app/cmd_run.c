@@ -156,6 +156,8 @@ static void write_summary(FILE *f, const scene *sc, const sim_model *m, const si
     cli_json_key(g, "segments"); cli_json_int(g, sim_model_segments(m));
     cli_json_key(g, "drag_law"); cli_json_str(g, d->drag.law == SIM_DRAG_POWER ? "power" : "linear");
     cli_json_key(g, "ratio"); cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio : NAN);
+    cli_json_key(g, "alpha_t_Ns_m2"); cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? sim_drag_alpha_t(&d->drag) : NAN);
+    cli_json_key(g, "proprioception"); cli_json_int(g, nd->proprio.enabled);
     cli_json_key(g, "sim_seconds"); cli_json_num(g, r->sim_seconds);
     cli_json_key(g, "wall_seconds"); cli_json_num(g, wall);
     cli_json_key(g, "realtime_factor"); cli_json_num(g, wall > 0 ? r->sim_seconds / wall : NAN);

@@ -53,7 +53,9 @@ static const char k_usage[] =
     "                        scene), e.g. after a killed run; without --resume it is restarted\n"
     "  --no-timing           leave wall_seconds empty (byte-reproducible tables)\n"
     "  --plot FILE.png       slip and speed vs K (log axis) with the analytic travelling-\n"
-    "                        sinusoid curve of physics.md\n"
+    "                        sinusoid curve of physics.md; when the scene has proprioception\n"
+    "                        on, also frequency and wavelength vs K with Fang-Yen et al.\n"
+    "                        2010's gait in buffer and at 28 Pa s (see scenes/gait-sweep.scene)\n"
     "  -v, --verbose         report on stderr how many tasks ran and how many were resumed\n"
     "  -h, --help            show this help\n"
     "\n"
@@ -256,20 +258,38 @@ static char *run_task(const scene *sc, int timing, int *failed) {
     return buf;
 }
 
-/* Values of the measure part of a row (fields 0..) */
-static void parse_measures(const char *text, double *speed, double *slip, double *amp, int *failed) {
+/* Values of the measure part of a row (fields 0..): m[0..4] = speed, slip, frequency,
+ * wavelength, amplitude. */
+static void parse_measures(const char *text, double m[5], int *failed) {
     char **f = NULL;
     const char *p = text;
     int n = batch_csv_record(&p, &f);
-    *speed = *slip = *amp = NAN;
+    for (int k = 0; k < 5; k++) m[k] = NAN;
     *failed = 1;
     if (n >= 8) {
-        cli_parse_double(f[0], speed);
-        cli_parse_double(f[1], slip);
-        cli_parse_double(f[4], amp);
+        for (int k = 0; k < 5; k++) cli_parse_double(f[k], &m[k]);
         *failed = f[7][0] != 0;
     }
     batch_csv_free(f, n);
+}
+
+/* Fang-Yen et al. 2010 (PNAS 107, 20323): the gait of C. elegans in Newtonian media from
+ * 1 mPa s (buffer) to 28 Pa s, as in ../shared/docs/physics.md. */
+static const double k_fy_mu[2] = {1e-3, 28.0};    /* Pa s */
+static const double k_fy_freq[2] = {1.76, 0.17};  /* Hz */
+static const double k_fy_lambda[2] = {1.52, 0.80}; /* body lengths */
+
+/* The drag ratio at which a scene's linear drag has the normal coefficient of a medium of
+ * viscosity mu (Pa s): RFT drag is proportional to viscosity, with C_n = 5.2e-3 N s/m^2 in
+ * buffer (1 mPa s; Boyle, Berri & Cohen 2012), and the scene's normal coefficient is
+ * K alpha_t(K) with alpha_t(K) = alpha_t_Ns_m2 (K / ratio_ref)^alpha_t_exponent. NaN when the
+ * drag law is not linear or no K in [1, 1e4] fits. */
+static double ratio_for_viscosity(const sim_drag_def *d, double mu) {
+    if (d->law != SIM_DRAG_LINEAR) return NAN;
+    double cn = 5.2 * mu, p = d->alpha_t_exponent;
+    if (!(1.0 + p > 0)) return NAN;
+    double K = pow(cn * pow(d->ratio_ref, p) / d->alpha_t_Ns_m2, 1.0 / (1.0 + p));
+    return K >= 1 && K <= 1e4 ? K : NAN;
 }
 
 static int write_plot(const char *path, const scene *base, const dim *dims, int nd, long ntasks,
@@ -277,7 +297,8 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
     int kd = -1;
     for (int k = 0; k < nd; k++)
         if (!strcmp(dims[k].key, "drag.ratio")) kd = k;
-    double *K = malloc(sizeof(double) * (size_t)(nmine + 1) * 3);
+    enum { NV = 7 }; /* K, slip, speed, frequency, wavelength, formula slip, wave speed */
+    double *K = malloc(sizeof(double) * (size_t)(nmine + 1) * NV);
     int *grp = malloc(sizeof(int) * (size_t)(nmine + 1));
     int status = 0;
     if (!K || !grp) {
@@ -286,7 +307,11 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
         fprintf(stderr, "wormcrawl sweep: out of memory\n");
         return -1;
     }
-    double *slip = K + nmine + 1, *speed = slip + nmine + 1;
+    double *slip = K + nmine + 1, *speed = slip + nmine + 1, *freq = speed + nmine + 1,
+           *wave = freq + nmine + 1, *fslip = wave + nmine + 1, *wspeed = fslip + nmine + 1;
+    /* proprioception makes the gait a result: frequency and wavelength panels, and the formula
+     * at each run's own amplitude */
+    int gait = base->neuro.proprio.enabled;
     double psi_sum = 0, c_sum = 0;
     int psi_n = 0, c_n = 0, ngroups = 1;
     long stride = 1; /* tasks with the same other-dimension values form a series */
@@ -296,13 +321,22 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
         scene sc;
         char err[512];
         K[j] = NAN;
-        if (task_scene(base, dims, nd, i, &sc, err, sizeof err) == 0) K[j] = sc.sim.drag.ratio;
+        int linear = 0;
+        if (task_scene(base, dims, nd, i, &sc, err, sizeof err) == 0) {
+            K[j] = sc.sim.drag.ratio;
+            linear = sc.sim.drag.law == SIM_DRAG_LINEAR;
+            if (sc.neuro.proprio.enabled) gait = 1;
+        }
         long g = kd >= 0 ? (i / (stride * dims[kd].nv)) * stride + i % stride : 0;
         grp[j] = (int)g;
         if (g + 1 > ngroups) ngroups = (int)g + 1;
         int failed;
-        double amp;
-        parse_measures(text[j], &speed[j], &slip[j], &amp, &failed);
+        double mv[5];
+        parse_measures(text[j], mv, &failed);
+        speed[j] = mv[0], slip[j] = mv[1], freq[j] = mv[2], wave[j] = mv[3];
+        double amp = mv[4];
+        fslip[j] = !failed && linear && isfinite(amp) ? sim_analytic_slip(amp, K[j]) : NAN;
+        wspeed[j] = !failed && isfinite(speed[j]) && isfinite(slip[j]) && fabs(slip[j]) > 1e-6 ? speed[j] / slip[j] : NAN;
         if (!failed && isfinite(amp)) {
             psi_sum += amp;
             psi_n++;
@@ -315,7 +349,7 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
     (void)ntasks;
     if (ngroups > 12) ngroups = 12;
     plot_sweep_series ser[12];
-    double *sk = malloc(sizeof(double) * (size_t)(nmine + 1) * 3 * (size_t)ngroups);
+    double *sk = malloc(sizeof(double) * (size_t)(nmine + 1) * NV * (size_t)ngroups);
     char labels[12][256];
     int ns = 0;
     if (!sk) {
@@ -324,7 +358,8 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
         return -1;
     }
     for (int g = 0; g < ngroups; g++) {
-        double *gk = sk + (size_t)g * 3 * (nmine + 1), *gs = gk + nmine + 1, *gv = gs + nmine + 1;
+        double *gk = sk + (size_t)g * NV * (nmine + 1), *gs = gk + nmine + 1, *gv = gs + nmine + 1,
+               *gf = gv + nmine + 1, *gw = gf + nmine + 1, *ga = gw + nmine + 1, *gc = ga + nmine + 1;
         int n = 0;
         long first = -1;
         for (int j = 0; j < nmine; j++)
@@ -333,6 +368,10 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
                 gk[n] = K[j];
                 gs[n] = slip[j];
                 gv[n] = speed[j];
+                gf[n] = freq[j];
+                gw[n] = wave[j];
+                ga[n] = fslip[j];
+                gc[n] = wspeed[j];
                 n++;
             }
         if (n == 0) continue;
@@ -357,6 +396,10 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
         ser[ns].K = gk;
         ser[ns].slip = gs;
         ser[ns].speed = gv;
+        ser[ns].freq = gf;
+        ser[ns].wavelength = gw;
+        ser[ns].analytic_slip = gait ? ga : NULL;
+        ser[ns].wave_speed = gait ? gc : NULL;
         ser[ns].n = n;
         ser[ns].label = labels[ns];
         ns++;
@@ -364,12 +407,23 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
     double psi0 = psi_n ? psi_sum / psi_n : NAN, c = c_n ? c_sum / c_n : NAN;
     char title[256];
     snprintf(title, sizeof title, "wormcrawl sweep: %s", base->name);
+    plot_gait_ref ref = {{NAN, NAN}, {k_fy_freq[0], k_fy_freq[1]}, {k_fy_lambda[0], k_fy_lambda[1]},
+                         "Fang-Yen et al. 2010: 1 mPa s -> 28 Pa s"};
+    if (gait) {
+        for (int e = 0; e < 2; e++) ref.K[e] = ratio_for_viscosity(&base->sim.drag, k_fy_mu[e]);
+        if (!(isfinite(ref.K[0]) && isfinite(ref.K[1])))
+            fprintf(stderr,
+                    "wormcrawl sweep: %s: Fang-Yen et al.'s media (1 mPa s, 28 Pa s) have no drag ratio in "
+                    "1..1e4 with this scene's drag (drag.alpha_t_exponent: see scenes/gait-sweep.scene); "
+                    "the frequency and wavelength panels are drawn without them\n",
+                    path);
+    }
     char err[512] = "";
     io_atomic a;
     if (io_atomic_open(&a, path, err, sizeof err) != IO_OK) {
         fprintf(stderr, "%s\n", err);
         status = -1;
-    } else if (plot_sweep_png(ser, ns, psi0, c, title, a.f, err, sizeof err) != 0) {
+    } else if (plot_sweep_png(ser, ns, psi0, c, gait, &ref, title, a.f, err, sizeof err) != 0) {
         fprintf(stderr, "%s: %s\n", path, err);
         io_atomic_abort(&a);
         status = -1;
@@ -570,8 +624,8 @@ int cmd_sweep(int argc, char **argv) {
         const char *t = resume ? batch_journal_find(&jr, hash[j]) : NULL;
         if (t) {
             text[j] = strdup(t);
-            double a, b, c;
-            parse_measures(t, &a, &b, &c, &failed[j]);
+            double mv[5];
+            parse_measures(t, mv, &failed[j]);
             nresumed++;
         }
     }

@@ -111,28 +111,185 @@ static int finish(cairo_surface_t *s, cairo_t *cr, FILE *f, char *err, size_t er
     return 0;
 }
 
-int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s,
-                   const char *title, FILE *f, char *err, size_t errlen) {
-    const int W = 800, H = 900;
-    double kmin = INFINITY, kmax = -INFINITY, smin = 0, smax = 0, vmin = 0, vmax = 0;
+enum { P_SLIP, P_SPEED, P_FREQ, P_WAVE };
+
+static const double *panel_values(const plot_sweep_series *s, int which) {
+    switch (which) {
+    case P_SLIP: return s->slip;
+    case P_SPEED: return s->speed;
+    case P_FREQ: return s->freq;
+    default: return s->wavelength;
+    }
+}
+
+/* Formula value for point j of a series in panel `which` (slip or speed), NaN when unknown. */
+static double series_formula(const plot_sweep_series *s, int j, int which) {
+    if (!s->analytic_slip) return NAN;
+    double a = s->analytic_slip[j];
+    if (which == P_SLIP) return a;
+    return s->wave_speed ? a * s->wave_speed[j] : NAN;
+}
+
+static int ref_ok(const plot_gait_ref *r) {
+    return r && r->K[0] > 0 && r->K[1] > 0 && isfinite(r->K[0]) && isfinite(r->K[1]);
+}
+
+static void dashed(cairo_t *cr, int on) {
+    static const double dd[2] = {8, 5};
+    if (on) cairo_set_dash(cr, dd, 2, 0);
+    else cairo_set_dash(cr, NULL, 0, 0);
+}
+
+/* One panel of the sweep figure in the pixel box (x0, y0, x1, y1). */
+static void sweep_panel(cairo_t *cr, double bx0, double by0, double bx1, double by1, int which,
+                        const plot_sweep_series *s, int ns, double kmin, double kmax, double psi0,
+                        double wave_speed_um_s, const plot_gait_ref *ref) {
+    int smooth = isfinite(psi0) && (which == P_SLIP || (which == P_SPEED && isfinite(wave_speed_um_s)));
+    int perrun = 0, haveref = (which == P_FREQ || which == P_WAVE) && ref_ok(ref);
+    double lo = 0, hi = 0;
+    for (int i = 0; i < ns; i++) {
+        const double *v = panel_values(&s[i], which);
+        for (int j = 0; v && j < s[i].n; j++) {
+            if (!(s[i].K[j] > 0) || !isfinite(s[i].K[j])) continue;
+            if (isfinite(v[j])) lo = fmin(lo, v[j]), hi = fmax(hi, v[j]);
+            double fv = which <= P_SPEED ? series_formula(&s[i], j, which) : NAN;
+            if (isfinite(fv)) perrun = 1, lo = fmin(lo, fv), hi = fmax(hi, fv);
+        }
+    }
+    if (perrun) smooth = 0; /* each run's own amplitude: the formula per point */
+    if (smooth) {
+        double a = sim_analytic_slip(psi0, kmax);
+        hi = fmax(hi, which == P_SLIP ? a : a * wave_speed_um_s);
+    }
+    if (haveref)
+        for (int e = 0; e < 2; e++) hi = fmax(hi, which == P_FREQ ? ref->freq_hz[e] : ref->wavelength_L[e]);
+    if (hi <= lo) hi = lo + 1;
+    axes a = {bx0, bx1, by0, by1, log10(kmin) - 0.05, log10(kmax) + 0.05, lo - 0.05 * (hi - lo),
+              hi + 0.08 * (hi - lo), 0};
+    static const char *const ylab[4] = {"slip U/c (1 = no slip)", "mean speed (um/s)", "undulation frequency (Hz)",
+                                        "wavelength along the body (L)"};
+    draw_axes(cr, &a, "drag ratio K", ylab[which], 1);
+    cairo_save(cr);
+    cairo_rectangle(cr, a.px0, a.py0, a.px1 - a.px0, a.py1 - a.py0);
+    cairo_clip(cr);
+    cairo_set_line_width(cr, 2);
+    if (smooth) {
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        dashed(cr, 1);
+        for (int q = 0; q <= 200; q++) {
+            double lk = a.x0 + (a.x1 - a.x0) * q / 200.0;
+            double v = sim_analytic_slip(psi0, pow(10.0, lk)) * (which == P_SLIP ? 1.0 : wave_speed_um_s);
+            if (q == 0) cairo_move_to(cr, ax_x(&a, lk), ax_y(&a, v));
+            else cairo_line_to(cr, ax_x(&a, lk), ax_y(&a, v));
+        }
+        cairo_stroke(cr);
+        dashed(cr, 0);
+    }
+    if (haveref) { /* the reference's two ends, joined */
+        cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
+        double x[2], y[2];
+        for (int e = 0; e < 2; e++) {
+            x[e] = ax_x(&a, log10(ref->K[e]));
+            y[e] = ax_y(&a, which == P_FREQ ? ref->freq_hz[e] : ref->wavelength_L[e]);
+        }
+        dashed(cr, 1);
+        cairo_move_to(cr, x[0], y[0]);
+        cairo_line_to(cr, x[1], y[1]);
+        cairo_stroke(cr);
+        dashed(cr, 0);
+        for (int e = 0; e < 2; e++) {
+            cairo_rectangle(cr, x[e] - 5, y[e] - 5, 10, 10);
+            cairo_fill(cr);
+        }
+    }
+    for (int i = 0; i < ns; i++) {
+        const double *c = k_colours[i % 6];
+        const double *v = panel_values(&s[i], which);
+        if (!v) continue;
+        for (int pass = 0; pass < (perrun ? 2 : 1); pass++) { /* pass 1: the formula per run */
+            cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+            cairo_set_line_width(cr, pass ? 1.2 : 1.5);
+            dashed(cr, pass);
+            int pen = 0;
+            for (int j = 0; j < s[i].n; j++) {
+                double val = pass ? series_formula(&s[i], j, which) : v[j];
+                if (!(s[i].K[j] > 0) || !isfinite(val)) {
+                    pen = 0;
+                    continue;
+                }
+                double x = ax_x(&a, log10(s[i].K[j])), y = ax_y(&a, val);
+                if (pen) cairo_line_to(cr, x, y);
+                else cairo_move_to(cr, x, y);
+                pen = 1;
+            }
+            cairo_stroke(cr);
+            dashed(cr, 0);
+            for (int j = 0; j < s[i].n; j++) {
+                double val = pass ? series_formula(&s[i], j, which) : v[j];
+                if (!(s[i].K[j] > 0) || !isfinite(val)) continue;
+                cairo_new_sub_path(cr);
+                cairo_arc(cr, ax_x(&a, log10(s[i].K[j])), ax_y(&a, val), pass ? 3 : 4, 0, 2 * M_PI);
+                if (pass) cairo_stroke(cr);
+                else cairo_fill(cr);
+            }
+        }
+    }
+    cairo_restore(cr);
+    /* legend: bottom right where the curves rise (slip, speed), top right where they fall */
+    cairo_set_font_size(cr, 12);
+    int extra = (smooth || perrun) ? 1 : haveref ? 2 : 0;
+    double ly = which <= P_SPEED ? a.py1 - 18.0 * (ns + extra) - 6 : a.py0 + 16;
+    double lx = a.px1 - 390;
+    for (int i = 0; i < ns + extra; i++) {
+        char buf[200];
+        const char *lab = buf;
+        int dash = 0, grey = 0;
+        if (i < ns) {
+            lab = s[i].label ? s[i].label : "simulation";
+            const double *c = k_colours[i % 6];
+            cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+        } else if (smooth || perrun) {
+            if (smooth) snprintf(buf, sizeof buf, "travelling sinusoid, psi0 = %.2f rad", psi0);
+            else snprintf(buf, sizeof buf, "travelling sinusoid at each run's psi0 (open)");
+            cairo_set_source_rgb(cr, 0, 0, 0);
+            dash = 1;
+        } else if (i == ns) {
+            lab = ref->label ? ref->label : "reference";
+            grey = dash = 1;
+        } else {
+            snprintf(buf, sizeof buf, "  (ends placed at K = %.3g and %.3g)", ref->K[0], ref->K[1]);
+            grey = 1;
+        }
+        if (grey) cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
+        if (i < ns || dash) {
+            cairo_set_line_width(cr, 2);
+            dashed(cr, dash);
+            cairo_move_to(cr, lx, ly);
+            cairo_line_to(cr, lx + 30, ly);
+            cairo_stroke(cr);
+            dashed(cr, 0);
+        }
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        text_at(cr, lx + 38, ly, lab, 0, 0.5);
+        ly += 18;
+    }
+}
+
+int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s, int gait,
+                   const plot_gait_ref *ref, const char *title, FILE *f, char *err, size_t errlen) {
+    const int W = gait ? 1500 : 800, H = 900;
+    double kmin = INFINITY, kmax = -INFINITY;
     for (int i = 0; i < ns; i++)
         for (int j = 0; j < s[i].n; j++) {
             double K = s[i].K[j];
             if (!(K > 0) || !isfinite(K)) continue;
             kmin = fmin(kmin, K);
             kmax = fmax(kmax, K);
-            if (isfinite(s[i].slip[j])) smin = fmin(smin, s[i].slip[j]), smax = fmax(smax, s[i].slip[j]);
-            if (isfinite(s[i].speed[j])) vmin = fmin(vmin, s[i].speed[j]), vmax = fmax(vmax, s[i].speed[j]);
         }
     if (!isfinite(kmin)) kmin = 1, kmax = 1000;
+    if (gait && ref_ok(ref)) /* show the reference whole */
+        for (int e = 0; e < 2; e++) kmin = fmin(kmin, ref->K[e]), kmax = fmax(kmax, ref->K[e]);
     if (kmax <= kmin * 1.01) kmin /= 2, kmax *= 2;
-    int analytic = isfinite(psi0);
-    if (analytic) {
-        smax = fmax(smax, sim_analytic_slip(psi0, kmax));
-        if (isfinite(wave_speed_um_s)) vmax = fmax(vmax, sim_analytic_slip(psi0, kmax) * wave_speed_um_s);
-    }
-    if (smax <= smin) smax = smin + 1;
-    if (vmax <= vmin) vmax = vmin + 1;
     cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     cairo_t *cr = cairo_create(sf);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -142,81 +299,11 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
     cairo_set_source_rgb(cr, 0, 0, 0);
     if (title) text_at(cr, W / 2.0, 14, title, 0.5, 0);
     cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    for (int panel = 0; panel < 2; panel++) {
-        axes a = {90, W - 30.0, panel == 0 ? 60 : 500, panel == 0 ? 420 : 860,
-                  log10(kmin) - 0.05, log10(kmax) + 0.05, 0, 0, 0};
-        double lo = panel == 0 ? smin : vmin, hi = panel == 0 ? smax : vmax;
-        a.y0 = lo - 0.05 * (hi - lo);
-        a.y1 = hi + 0.08 * (hi - lo);
-        draw_axes(cr, &a, "drag ratio K", panel == 0 ? "slip U/c (1 = no slip)" : "mean speed (um/s)", 1);
-        cairo_save(cr);
-        cairo_rectangle(cr, a.px0, a.py0, a.px1 - a.px0, a.py1 - a.py0);
-        cairo_clip(cr);
-        if (analytic && (panel == 0 || isfinite(wave_speed_um_s))) {
-            cairo_set_source_rgb(cr, 0, 0, 0);
-            cairo_set_line_width(cr, 2);
-            double dd[2] = {8, 5};
-            cairo_set_dash(cr, dd, 2, 0);
-            for (int q = 0; q <= 200; q++) {
-                double lk = a.x0 + (a.x1 - a.x0) * q / 200.0;
-                double v = sim_analytic_slip(psi0, pow(10.0, lk)) * (panel == 0 ? 1.0 : wave_speed_um_s);
-                if (q == 0) cairo_move_to(cr, ax_x(&a, lk), ax_y(&a, v));
-                else cairo_line_to(cr, ax_x(&a, lk), ax_y(&a, v));
-            }
-            cairo_stroke(cr);
-            cairo_set_dash(cr, NULL, 0, 0);
-        }
-        for (int i = 0; i < ns; i++) {
-            const double *c = k_colours[i % 6];
-            const double *v = panel == 0 ? s[i].slip : s[i].speed;
-            cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-            cairo_set_line_width(cr, 1.5);
-            int pen = 0;
-            for (int j = 0; j < s[i].n; j++) {
-                if (!(s[i].K[j] > 0) || !isfinite(v[j])) {
-                    pen = 0;
-                    continue;
-                }
-                double x = ax_x(&a, log10(s[i].K[j])), y = ax_y(&a, v[j]);
-                if (pen) cairo_line_to(cr, x, y);
-                else cairo_move_to(cr, x, y);
-                pen = 1;
-            }
-            cairo_stroke(cr);
-            for (int j = 0; j < s[i].n; j++) {
-                if (!(s[i].K[j] > 0) || !isfinite(v[j])) continue;
-                cairo_arc(cr, ax_x(&a, log10(s[i].K[j])), ax_y(&a, v[j]), 4, 0, 2 * M_PI);
-                cairo_fill(cr);
-            }
-        }
-        cairo_restore(cr);
-        /* legend */
-        cairo_set_font_size(cr, 12);
-        double ly = a.py1 - 18.0 * (ns + 1) - 6; /* bottom right: the curves rise to the top right */
-        for (int i = 0; i <= ns; i++) {
-            const char *lab;
-            char buf[128];
-            if (i == ns) {
-                if (!analytic || (panel == 1 && !isfinite(wave_speed_um_s))) break;
-                snprintf(buf, sizeof buf, "travelling sinusoid, psi0 = %.2f rad", psi0);
-                lab = buf;
-                cairo_set_source_rgb(cr, 0, 0, 0);
-                double dd[2] = {8, 5};
-                cairo_set_dash(cr, dd, 2, 0);
-            } else {
-                lab = s[i].label ? s[i].label : "simulation";
-                const double *c = k_colours[i % 6];
-                cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-            }
-            cairo_set_line_width(cr, 2);
-            cairo_move_to(cr, a.px1 - 330, ly);
-            cairo_line_to(cr, a.px1 - 300, ly);
-            cairo_stroke(cr);
-            cairo_set_dash(cr, NULL, 0, 0);
-            cairo_set_source_rgb(cr, 0, 0, 0);
-            text_at(cr, a.px1 - 292, ly, lab, 0, 0.5);
-            ly += 18;
-        }
+    for (int p = 0; p < (gait ? 4 : 2); p++) {
+        int col = p / 2, row = p % 2;
+        double x0 = 90 + col * 750.0, x1 = gait ? x0 + 640 : W - 30.0;
+        double y0 = row ? 500 : 60, y1 = row ? 860 : 420;
+        sweep_panel(cr, x0, y0, x1, y1, p, s, ns, kmin, kmax, psi0, wave_speed_um_s, ref);
     }
     return finish(sf, cr, f, err, errlen);
 }

@@ -10,15 +10,30 @@
 /* One series of sweep results (NaN entries are skipped). */
 typedef struct plot_sweep_series {
     const double *K, *slip, *speed; /* [n] drag ratio, U/c, um/s */
+    const double *freq, *wavelength; /* [n] Hz, body lengths; may be NULL (gait panels) */
+    const double *analytic_slip;     /* [n] the formula's slip at each run's own amplitude, or
+                                        NULL: then one curve at psi0 is drawn */
+    const double *wave_speed;        /* [n] each run's wave speed f lambda L, um/s (or NULL) */
     int n;
-    const char *label;              /* legend text, may be NULL */
+    const char *label;               /* legend text, may be NULL */
 } plot_sweep_series;
 
-/* Two panels, slip and speed vs K on a log axis; the analytic travelling-sinusoid slip for
- * tangent-angle amplitude psi0 (rad), and wave_speed_um_s times it, drawn as curves (skipped
- * when not finite). Writes PNG to f; 0, or -1 with a message in err. */
-int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s,
-                   const char *title, FILE *f, char *err, size_t errlen);
+/* A reference gait trend for the frequency and wavelength panels: two end states (e.g. Fang-Yen
+ * et al. 2010's gait at the lowest and highest viscosity) placed on the K axis, drawn joined by
+ * a dashed line. */
+typedef struct plot_gait_ref {
+    double K[2];            /* where the two ends sit on the K axis (not finite: not drawn) */
+    double freq_hz[2];      /* undulation frequency at the ends, Hz */
+    double wavelength_L[2]; /* wavelength along the body at the ends, body lengths */
+    const char *label;      /* legend text */
+} plot_gait_ref;
+
+/* Slip and speed vs K on a log axis, with the analytic travelling-sinusoid slip (one curve for
+ * tangent-angle amplitude psi0 (rad), and wave_speed_um_s times it, skipped when not finite; or
+ * per run from analytic_slip); with gait = 1 also frequency and wavelength vs K, with the
+ * reference trend ref (may be NULL). Writes PNG to f; 0, or -1 with a message in err. */
+int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s, int gait,
+                   const plot_gait_ref *ref, const char *title, FILE *f, char *err, size_t errlen);
 
 /* One strain of a Fig.-3A plot. */
 typedef struct plot_strain_bar {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sweep scaling: `wormcrawl sweep scenes/drag-sweep.scene` (13 K values from 1.5 to 1000, 10 s of
 # forward crawling each, unless overridden) with -j 1 and -j 2 (hyperfine, medians), in tasks/s;
-# checks that the two tables are identical (--no-timing).
+# checks that the two tables are identical (--no-timing). SCENE=scenes/gait-sweep.scene for the
+# proprioceptive gait study.
 #   bench/sweep_scaling.sh [BUILD_DIR] [SWEEP_ARGS...]
 #   e.g. bench/sweep_scaling.sh build-sweep --ratio 1.5:1000:26log --seconds 20
 set -euo pipefail
@@ -13,7 +14,7 @@ command -v hyperfine >/dev/null || { echo "bench: needs hyperfine (apt-get insta
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cli=$(realpath "$build/wormcrawl")
-scene=scenes/drag-sweep.scene
+scene=${SCENE:-scenes/drag-sweep.scene}
 "$cli" sweep "$scene" "${args[@]}" --no-timing -o "$tmp/count.csv"
 ntasks=$(($(wc -l <"$tmp/count.csv") - 1))
 hyperfine -N --warmup 1 --runs "${RUNS:-10}" --export-json "$tmp/h.json" \

@@ -10,14 +10,20 @@
  * body takes to bend the head from one threshold to the other, and a bend is handed one
  * receptive field further back each time it grows past threshold, so frequency and wavelength
  * are set by how fast the body bends.
- * What it does (measured with forward.scene, 20 s, defaults otherwise): with the default body
- * (EI = 1e-13 N m^2) bending is limited by the muscles' tau alone, giving f = 1.76 Hz and
- * lambda = 0.23 L for K = 1.5 and K = 40 alike (the drag barely resists a body this stiff).
- * A viscoelastic body slows it: with eta = 1e-16 N m^2 s, EI = 1e-15 gives 0.88 Hz and
- * EI = 2e-16 gives 0.33 Hz (lambda stays ~0.23 L), again independent of K; gait adaptation to
- * the drag as in Boyle, Berri & Cohen 2012 needs drag torques comparable to the bending
- * stiffness, i.e. a much softer body than the one the default scenes use (and a looser
- * health.max_shape_error_per_L, since such a body lags its muscles by design).
+ * A switch is decided from the curvature at the start of a step, but the threshold was crossed
+ * earlier: the crossing time is interpolated linearly between this and the previous update, and
+ * the muscles are given the new drive since then (exact for a drive constant between switches),
+ * so the gait does not depend on the time step (tests/test_sim_neuro.c).
+ * Steady travelling wave (theory): a unit copies the curvature phase half a field anterior to it
+ * and its own bend lags its drive by delta (threshold, muscles, body), so the wavelength is
+ * lambda ~ pi field_L / delta: long fields give long waves, and load, by raising delta,
+ * shortens them.
+ * What it does (measured, forward behaviour, 20 s): with forward.scene's stiff body (EI = 1e-13
+ * N m^2) and water-like drag, bending is limited by the muscles alone and the gait does not
+ * depend on K (field 0.1 L: 1.76 Hz, lambda 0.23 L at K = 1.5 and 40). With gait-sweep.scene
+ * (EI = 1e-14, tau = 55 ms, fields 0.4 L, drag on a buffer -> agar path) both frequency and
+ * wavelength fall with the load: 1.76 Hz, 1.37 L at K = 1.5 to 0.28 Hz, 0.54 L at K = 100
+ * (README.md, "Gait adaptation").
  */
 #define _DEFAULT_SOURCE /* M_PI */
 #include "neuro.h"
@@ -65,6 +71,7 @@ neuro_def neuro_default_def(void) {
     d.proprio.enabled = 0;
     d.proprio.threshold_per_L = 4.0;
     d.proprio.field_L = 0.1;
+    d.proprio.head_field_L = 0.1;
     d.proprio.amplitude_per_L = 10.0;
     d.replay.speed = 1.0;
     d.transition_s = 0.5;
@@ -137,6 +144,7 @@ int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
         if (!(def->proprio.threshold_per_L > 0 && def->proprio.threshold_per_L < def->muscle.max_curvature_per_L))
             BAD("proprio.threshold_per_L", "%g is not in (0, muscle.max_curvature_per_L)", def->proprio.threshold_per_L);
         if (!(def->proprio.field_L > 0 && def->proprio.field_L <= 0.5)) BAD("proprio.field_L", "%g is not in (0, 0.5] L", def->proprio.field_L);
+        if (!(def->proprio.head_field_L > 0 && def->proprio.head_field_L <= 0.5)) BAD("proprio.head_field_L", "%g is not in (0, 0.5] L", def->proprio.head_field_L);
         if (!(def->proprio.amplitude_per_L > def->proprio.threshold_per_L && def->proprio.amplitude_per_L <= 100))
             BAD("proprio.amplitude_per_L", "%g must exceed proprio.threshold_per_L (and be <= 100 1/L)", def->proprio.amplitude_per_L);
     }
@@ -350,39 +358,77 @@ static double filt(double A, double u0, double u1, double E, double tau_g) {
     return u1 - tau_g + (A - u0 + tau_g) * E;
 }
 
+/* Time since the field mean crossed `level` between the previous update (cprev at tprev) and
+ * now (c at t), s; 0 when unknown. */
+static double crossing_age(double cprev, double c, double level, double tprev, double t) {
+    if (!isfinite(cprev) || !isfinite(tprev) || !(t > tprev) || c == cprev) return 0.0;
+    double b = (level - cprev) / (c - cprev); /* fraction of the interval before the crossing */
+    if (!(b >= 0)) b = 0;
+    if (b > 1) b = 1;
+    return (1.0 - b) * (t - tprev);
+}
+
 static void proprio_update(const neuro_model *m, neuro_state *st, const double *sensed) {
     const neuro_proprio_def *p = &m->def.proprio;
     int n = m->njoints;
+    double th = p->threshold_per_L;
+    for (int j = 0; j < n; j++) st->late[j] = 0.0;
     /* head unit: relaxation oscillator against its own bend */
     {
         double c = 0;
         int cnt = 0;
-        for (int j = 0; j < n && m->s[j] <= m->s[0] + p->field_L + 1e-12; j++) { c += sensed[j]; cnt++; }
+        for (int j = 0; j < n && m->s[j] <= m->s[0] + p->head_field_L + 1e-12; j++) { c += sensed[j]; cnt++; }
         c /= cnt;
-        if (st->sigma[0] > 0 && c > p->threshold_per_L) st->sigma[0] = -1;
-        else if (st->sigma[0] < 0 && c < -p->threshold_per_L) st->sigma[0] = 1;
+        if (st->sigma[0] > 0 && c > th) {
+            st->sigma[0] = -1;
+            st->late[0] = crossing_age(st->cprev[0], c, th, st->tprev, st->t);
+        } else if (st->sigma[0] < 0 && c < -th) {
+            st->sigma[0] = 1;
+            st->late[0] = crossing_age(st->cprev[0], c, -th, st->tprev, st->t);
+        }
+        st->cprev[0] = c;
     }
     /* the others copy the bend anterior to them (update tail first so each sees the old state) */
     for (int j = n - 1; j >= 1; j--) {
         double c = 0;
         for (int k = m->field_lo[j]; k <= m->field_hi[j]; k++) c += sensed[k];
         c /= (m->field_hi[j] - m->field_lo[j] + 1);
-        if (c > p->threshold_per_L) st->sigma[j] = 1;
-        else if (c < -p->threshold_per_L) st->sigma[j] = -1;
+        if (c > th && st->sigma[j] < 0) {
+            st->sigma[j] = 1;
+            st->late[j] = crossing_age(st->cprev[j], c, th, st->tprev, st->t);
+        } else if (c < -th && st->sigma[j] > 0) {
+            st->sigma[j] = -1;
+            st->late[j] = crossing_age(st->cprev[j], c, -th, st->tprev, st->t);
+        }
+        st->cprev[j] = c;
     }
+    st->tprev = st->t;
 }
 
 static void advance(const neuro_model *m, neuro_state *st, double h, const double *sensed) {
     const neuro_def *d = &m->def;
     int n = m->njoints;
     double t1 = st->t + h;
-    if (d->proprio.enabled && sensed && neuro_behaviour_at(m, st->t) == NEURO_FORWARD)
-        proprio_update(m, st, sensed);
+    int prop = d->proprio.enabled && sensed && neuro_behaviour_at(m, st->t) == NEURO_FORWARD;
+    if (prop) proprio_update(m, st, sensed);
     drive_at(m, st, t1, st->u1);
     double tau = d->muscle.tau_s, E = exp(-h / tau), kmax = d->muscle.max_curvature_per_L;
     for (int j = 0; j < n; j++) {
         double u1 = st->u1[j] / kmax;
         double c0 = st->u[j], c1 = u1;
+        if (prop && st->late[j] > 0) {
+            /* The unit switched st->late[j] seconds before now: the muscles have had the new
+             * drive that long, and keep it over this step (no ramp from the old one). For
+             * piecewise-constant drives this makes the switch time independent of the step. */
+            double ov, od, nv, nd2, w = 1.0 - exp(-st->late[j] / tau);
+            side_inputs(c0, &ov, &od);
+            side_inputs(c1, &nv, &nd2);
+            st->Av[j] += (nv - ov) * w;
+            st->Ad[j] += (nd2 - od) * w;
+            c0 = c1;
+        } else if (prop && st->sigma[j] * st->u[j] < 0 && st->sigma[j] * u1 > 0) {
+            c0 = c1; /* switched with no crossing time known: the new drive from now on */
+        }
         if (d->muscle.compensate) {
             /* input u + tau du/dt with this step's slope at both ends: for a drive linear over
              * the step the muscles then follow it exactly */
@@ -414,11 +460,15 @@ int neuro_state_create(const neuro_model *m, double t0_s, neuro_state **out, cha
     st->u1 = calloc(1, sz);
     st->tmp = calloc(1, sz);
     st->sigma = calloc(1, sz);
-    if (!st->Av || !st->Ad || !st->u || !st->u1 || !st->tmp || !st->sigma) {
+    st->cprev = malloc(sz);
+    st->late = calloc(1, sz);
+    if (!st->Av || !st->Ad || !st->u || !st->u1 || !st->tmp || !st->sigma || !st->cprev || !st->late) {
         neuro_state_free(st);
         return NOMEM("state");
     }
     const neuro_def *d = &m->def;
+    for (int j = 0; j < n; j++) st->cprev[j] = NAN;
+    st->tprev = NAN;
     /* proprioceptive units start in the pattern of the forward wave at t0 */
     for (int j = 0; j < n; j++) {
         double v = sin(2.0 * M_PI * (m->s[j] / d->forward.wavelength_L - d->forward.frequency_hz * t0_s));
@@ -460,6 +510,8 @@ void neuro_state_free(neuro_state *s) {
     free(s->u1);
     free(s->tmp);
     free(s->sigma);
+    free(s->cprev);
+    free(s->late);
     free(s);
 }
 

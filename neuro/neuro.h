@@ -90,6 +90,8 @@ typedef struct neuro_proprio_def {
     int enabled;              /* 1 = on (default 0) */
     double threshold_per_L;   /* switching threshold on the sensed curvature, 1/L (default 4) */
     double field_L;           /* receptive field anterior to each joint, body lengths (0.1) */
+    double head_field_L;      /* the head unit's field: the body from the first joint back
+                                 over this length, body lengths (default 0.1) */
     double amplitude_per_L;   /* drive of a switched unit, 1/L (default 10) */
 } neuro_proprio_def;
 

@@ -20,6 +20,11 @@ struct neuro_state {
     double *u1;        /* [njoints] scratch: drive at the new time */
     double *tmp;       /* [njoints] scratch for blending */
     double *sigma;     /* [njoints] proprioceptive unit states, +-1 */
+    double *cprev;     /* [njoints] sensed field means at the previous update, 1/L (NaN: none) */
+    double *late;      /* [njoints] how long ago (s) a unit that switched at this update crossed
+                          its threshold, by linear interpolation since the previous one; 0 = no
+                          switch */
+    double tprev;      /* time of the previous proprioceptive update, s (NaN: none) */
 };
 
 #endif

@@ -86,6 +86,10 @@ typedef struct sim_drag_def {
     sim_drag_law law;          /* linear (default) or power law */
     double alpha_t_Ns_m2;      /* linear: tangential drag per length per speed, N s/m^2 (3.2e-3) */
     double ratio;              /* linear: K = alpha_n/alpha_t, in [1, 1e4] (default 40) */
+    double alpha_t_exponent;   /* linear: the tangential drag used is alpha_t_Ns_m2 (ratio /
+                                  ratio_ref)^alpha_t_exponent, so that a sweep over K can follow
+                                  a path of media (e.g. buffer -> agar); 0 = alpha_t fixed (0) */
+    double ratio_ref;          /* linear: K at which alpha_t_Ns_m2 applies, [1, 1e4] (40) */
     rft_power_def power;       /* power law: beta_t/n, gamma_t/n, vel_scale (rft's defaults) */
     double power_phi;          /* power law: Keaveny & Brown's scale phi on top of power (1) */
     double power_force_N_m;    /* power law: force per length for beta * |u|^gamma = 1, N/m (1e-6) */
@@ -96,6 +100,10 @@ typedef struct sim_drag_def {
     sim_drag_scheme scheme;    /* implicit (default) or explicit */
     sim_drag_quadrature quadrature; /* smooth (default) or segment */
 } sim_drag_def;
+
+/* The tangential drag coefficient a linear-law def stands for, N s/m^2:
+ * alpha_t_Ns_m2 (ratio / ratio_ref)^alpha_t_exponent. */
+double sim_drag_alpha_t(const sim_drag_def *d);
 
 typedef struct sim_step_def {
     double dt_s;   /* time step, s (1/60) */

@@ -27,6 +27,8 @@ sim_def sim_default_def(void) {
     d.body.damping_Nm2s = 1e-16;
     d.drag.law = SIM_DRAG_LINEAR;
     d.drag.alpha_t_Ns_m2 = 3.2e-3;
+    d.drag.alpha_t_exponent = 0.0;
+    d.drag.ratio_ref = 40.0;
     d.drag.ratio = 40.0;
     d.drag.power = rft_power_default_def();
     d.drag.power_phi = 1.0;
@@ -84,6 +86,11 @@ static int check_def(const sim_def *d, char *err, size_t errlen) {
         if (!(g->alpha_t_Ns_m2 > 0 && g->alpha_t_Ns_m2 <= 1e6))
             BAD("drag.alpha_t_Ns_m2", "%g is not in (0, 1e6] N s/m^2", g->alpha_t_Ns_m2);
         if (!IN(g->ratio, 1.0, 1e4)) BAD("drag.ratio", "%g is not in [1, 1e4]", g->ratio);
+        if (!IN(g->alpha_t_exponent, -10.0, 10.0)) BAD("drag.alpha_t_exponent", "%g is not in [-10, 10]", g->alpha_t_exponent);
+        if (!IN(g->ratio_ref, 1.0, 1e4)) BAD("drag.ratio_ref", "%g is not in [1, 1e4]", g->ratio_ref);
+        double at = sim_drag_alpha_t(g);
+        if (!(at > 0 && at <= 1e6))
+            BAD("drag.alpha_t_exponent", "makes alpha_t = %g N s/m^2 at ratio %g, not in (0, 1e6]", at, g->ratio);
     } else {
         const rft_power_def *p = &g->power;
         if (!(p->beta_t > 0 && p->beta_t < 1e6)) BAD("drag.beta_t", "%g is not in (0, 1e6)", p->beta_t);
@@ -146,7 +153,7 @@ int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out
     const sim_drag_def *g = &def->drag;
     double L = m->L_m;
     if (g->law == SIM_DRAG_LINEAR) {
-        m->F_u = g->alpha_t_Ns_m2 * L * L; /* N for 1 L/s over L */
+        m->F_u = sim_drag_alpha_t(g) * L * L; /* N for 1 L/s over L */
         m->ct = 1.0 * m->l;
         m->cn = g->ratio * m->l;
         m->cr = g->ratio * m->l * m->l * m->l / 12.0;
@@ -233,4 +240,9 @@ double sim_model_explicit_dt_limit(const sim_model *m) {
     double u = m->pw_umin;
     rft_force_power(u * m->pw_uscale, u * m->pw_uscale, &m->pw, &ft, &fn, NULL, NULL);
     return 2.0 * mmin / (fmax(ft, fn) / u * m->l);
+}
+
+double sim_drag_alpha_t(const sim_drag_def *d) {
+    if (d->alpha_t_exponent == 0.0) return d->alpha_t_Ns_m2;
+    return d->alpha_t_Ns_m2 * pow(d->ratio / d->ratio_ref, d->alpha_t_exponent);
 }

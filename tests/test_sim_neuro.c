@@ -7,6 +7,9 @@
  *   - behaviour changes are continuous;
  *   - replay reproduces the recorded angles at the frame times and interpolates between them;
  *   - proprioceptive units, fed the curvature they command, make a wave that runs head -> tail;
+ *   - their switching does not depend on the time step: the head's period is the same at
+ *     dt = 1/60 s and 1/960 s (a switch decided at the end of a step is dated back to the
+ *     threshold crossing; without that the period grows by about one step);
  *   - bad parameters are refused with the parameter's name. */
 #define _DEFAULT_SOURCE
 #include <math.h>
@@ -276,6 +279,49 @@ static void t_proprioceptive_wave(void **state) {
     neuro_model_free(m);
 }
 
+/* Mean head period (s) of proprioceptive units fed the curvature they command, stepping dt,
+ * over 20 s after a 4 s settling time (from upward zero crossings of the head's curvature). */
+static double head_period(double dt) {
+    neuro_def d = neuro_default_def();
+    d.proprio.enabled = 1;
+    d.proprio.field_L = d.proprio.head_field_L = 0.3;
+    neuro_model *m = make(&d);
+    neuro_state *st = NULL;
+    char err[256];
+    assert_int_equal(neuro_state_create(m, 0.0, &st, err, sizeof err), NEURO_OK);
+    double k[NJ], sensed[NJ];
+    neuro_preferred(m, st, sensed);
+    double prev = sensed[0], tprev = 0, first = NAN, last = NAN;
+    int ncross = 0;
+    long nsteps = lround(24.0 / dt);
+    for (long i = 0; i < nsteps; i++) {
+        neuro_step(m, st, dt, sensed, k);
+        double t = neuro_state_time(st);
+        if (t > 4.0 && prev <= 0 && k[0] > 0) {
+            double tc = tprev + dt * (0 - prev) / (k[0] - prev); /* linear in the step */
+            if (isnan(first)) first = tc;
+            else ncross++;
+            last = tc;
+        }
+        prev = k[0];
+        tprev = t;
+        memcpy(sensed, k, sizeof k);
+    }
+    neuro_state_free(st);
+    neuro_model_free(m);
+    assert_true(ncross >= 5);
+    return (last - first) / ncross;
+}
+
+static void t_proprio_step_independent(void **state) {
+    (void)state;
+    double coarse = head_period(1.0 / 60), fine = head_period(1.0 / 960);
+    print_message("proprioception: head period %.4f s at dt = 1/60 s, %.4f s at 1/960 s\n", coarse, fine);
+    /* one step of delay per switch would add 2/60 s = 0.033 s to the period (measured without
+     * the dating back: 0.093 s more at 1/60 s); allow a quarter of one step per switch */
+    assert_true(fabs(coarse - fine) < 0.25 * (2.0 / 60));
+}
+
 static void t_bad_parameters(void **state) {
     (void)state;
     double s[NJ];
@@ -306,6 +352,7 @@ int main(void) {
         cmocka_unit_test(t_transitions_are_continuous),
         cmocka_unit_test(t_replay),
         cmocka_unit_test(t_proprioceptive_wave),
+        cmocka_unit_test(t_proprio_step_independent),
         cmocka_unit_test(t_bad_parameters),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,6 +1,8 @@
 /* test_sweep.c — `wormcrawl sweep` run as a program: the slip of a small-amplitude forward gait
  * against the travelling-sinusoid formula of physics.md over K = 1.5...1000, monotonicity in K,
- * tables independent of -j, the scene's [sweep] section, resume after a killed run, usage errors. */
+ * tables independent of -j, the scene's [sweep] section, resume after a killed run, usage errors,
+ * and gait adaptation with proprioception (scenes/gait-sweep.scene): frequency and wavelength
+ * fall with K as in Fang-Yen et al. 2010, starting from their swimming gait. */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdio.h>
@@ -98,6 +100,17 @@ static void t_jobs_identical(void **s) {
     assert_non_null(a);
     assert_non_null(b);
     assert_string_equal(a, b);
+    /* short options with the value attached, as getopt allows (-j2 -oFILE), and --jobs=2 */
+    assert_int_equal(run(NULL, "sweep '%s' %s -j2 '-o%s'", scene_file("drag-sweep.scene"), args, t2), 0);
+    char *b2 = tu_read_file(t2, NULL);
+    assert_non_null(b2);
+    assert_string_equal(a, b2);
+    free(b2);
+    assert_int_equal(run(NULL, "sweep '%s' %s --jobs=2 --output='%s'", scene_file("drag-sweep.scene"), args, t2), 0);
+    b2 = tu_read_file(t2, NULL);
+    assert_non_null(b2);
+    assert_string_equal(a, b2);
+    free(b2);
     /* row-major task order: the last swept key varies fastest */
     tu_csv c;
     assert_int_equal(tu_csv_load(t1, &c), 0);
@@ -236,6 +249,89 @@ static void t_plot(void **s) {
     unlink(png);
 }
 
+static unsigned png_width(const char *b) {
+    const unsigned char *u = (const unsigned char *)b + 16; /* IHDR width, big-endian */
+    return (unsigned)u[0] << 24 | (unsigned)u[1] << 16 | (unsigned)u[2] << 8 | u[3];
+}
+
+/* With proprioception the gait is a result of the simulation: along the buffer -> agar drag
+ * path of gait-sweep.scene, frequency and wavelength must fall with K (Fang-Yen et al. 2010:
+ * 1.76 -> 0.17 Hz and 1.52 -> 0.80 L from buffer to 28 Pa s), starting near their swimming
+ * gait; --plot then has four panels and places the reference without a warning. */
+static void t_gait_adaptation(void **s) {
+    (void)s;
+    char t[4096], png[4096], errp[4096];
+    snprintf(t, sizeof t, "%s", tu_tmppath("sweep_gait.csv"));
+    snprintf(png, sizeof png, "%s", tu_tmppath("sweep_gait.png"));
+    snprintf(errp, sizeof errp, "%s", tu_tmppath("sweep_gait.err"));
+    assert_int_equal(run(errp, "sweep '%s' --ratio 1.5,10,40,100 --no-timing -o '%s' --plot '%s'",
+                         scene_file("gait-sweep.scene"), t, png),
+                     0);
+    tu_csv c;
+    assert_int_equal(tu_csv_load(t, &c), 0);
+    assert_int_equal(c.nrows, 4);
+    double f[4], lam[4];
+    for (int r = 0; r < 4; r++) {
+        f[r] = tu_csv_get(&c, r, "frequency_hz");
+        lam[r] = tu_csv_get(&c, r, "wavelength_body_lengths");
+        print_message("gait: K = %g: f = %.3f Hz, lambda = %.3f L\n", tu_csv_get(&c, r, "ratio"), f[r], lam[r]);
+        assert_true(isfinite(f[r]) && isfinite(lam[r]));
+    }
+    for (int r = 1; r < 4; r++) {
+        assert_true(f[r] <= f[r - 1] * 1.02);
+        assert_true(lam[r] <= lam[r - 1] * 1.02);
+    }
+    assert_true(f[3] < 0.3 * f[0]);     /* measured 0.16 */
+    assert_true(lam[3] < 0.6 * lam[0]); /* measured 0.40 */
+    assert_true(fabs(f[0] - 1.76) < 0.1 * 1.76);
+    assert_true(fabs(lam[0] - 1.52) < 0.15 * 1.52);
+    tu_csv_free(&c);
+    size_t n = 0;
+    char *b = tu_read_file(png, &n);
+    assert_non_null(b);
+    assert_true(n > 1000);
+    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
+    assert_int_equal(png_width(b), 1500); /* four panels */
+    free(b);
+    char *e = tu_read_file(errp, NULL);
+    assert_non_null(e);
+    assert_null(strstr(e, "Fang-Yen"));
+    free(e);
+    /* with alpha_t fixed at buffer's, 28 Pa s is beyond K = 1e4: the plot says so and is drawn */
+    assert_int_equal(run(errp, "sweep '%s' --ratio 1.5,3 --seconds 2 --set drag.alpha_t_exponent=0 "
+                               "--set drag.alpha_t_Ns_m2=3.3e-3 -o '%s' --plot '%s'",
+                         scene_file("gait-sweep.scene"), t, png),
+                     0);
+    e = tu_read_file(errp, NULL);
+    assert_non_null(e);
+    assert_non_null(strstr(e, "Fang-Yen"));
+    free(e);
+    b = tu_read_file(png, &n);
+    assert_non_null(b);
+    assert_int_equal(png_width(b), 1500);
+    free(b);
+    /* the drag path: alpha_t in buffer at K = 1.5, agar's at K = 40 (summary.json) */
+    const double want[2][2] = {{1.5, 3.3e-3}, {40, 3.2}};
+    for (int k = 0; k < 2; k++) {
+        char dir[4096], cmd[20000];
+        snprintf(dir, sizeof dir, "%s", tu_tmppath(k ? "gait_run40" : "gait_run1"));
+        snprintf(cmd, sizeof cmd, "'%s' run '%s' --ratio %g --seconds 0.2 -q -o '%s' && grep -o '\"alpha_t_Ns_m2\": *[0-9.e+-]*' '%s/summary.json'",
+                 cli(), scene_file("gait-sweep.scene"), want[k][0], dir, dir);
+        char *out = NULL;
+        assert_int_equal(tu_run(cmd, &out), 0);
+        assert_non_null(out);
+        const char *colon = strchr(out, ':');
+        assert_non_null(colon);
+        double at = strtod(colon + 1, NULL);
+        print_message("gait: K = %g: alpha_t = %g N s/m^2\n", want[k][0], at);
+        assert_true(fabs(at - want[k][1]) < 0.02 * want[k][1]);
+        free(out);
+    }
+    unlink(t);
+    unlink(png);
+    unlink(errp);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_analytic_and_monotonic),
@@ -243,6 +339,7 @@ int main(void) {
         cmocka_unit_test(t_scene_section),
         cmocka_unit_test(t_resume),
         cmocka_unit_test(t_plot),
+        cmocka_unit_test(t_gait_adaptation),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
