@@ -15,6 +15,7 @@ option(WORMCRAWL_BENCH "Build the benchmarks" ON)
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
 pkg_check_modules(YAJL REQUIRED IMPORTED_TARGET yajl)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
@@ -62,8 +63,11 @@ target_compile_options(wormcrawl PRIVATE ${WC_WARN} -fopenmp-simd -fno-math-errn
 target_compile_definitions(wormcrawl PRIVATE WORMCRAWL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(wormcrawl
   PRIVATE PkgConfig::YAJL PkgConfig::MATIO PkgConfig::HDF5 PkgConfig::LIBZIP
-          PkgConfig::ODE PkgConfig::INIH PkgConfig::OSMESA PkgConfig::LIBPNG
+          PkgConfig::ODE PkgConfig::INIH PkgConfig::LIBPNG ${CMAKE_DL_LIBS} Threads::Threads
   PUBLIC m)
+# OSMesa: headers only; render/ loads the library with dlopen when it first renders
+# (render/render_glapi.h: linking it would cost every process ~100 ms of start-up for LLVM)
+target_include_directories(wormcrawl PRIVATE ${OSMESA_INCLUDE_DIRS})
 set_target_properties(wormcrawl PROPERTIES
   PUBLIC_HEADER "${WC_PUBLIC_HEADERS}"
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

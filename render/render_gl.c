@@ -18,13 +18,11 @@
  * Rendering goes to a multisampled FBO, is resolved with glBlitFramebuffer and read back with
  * glReadPixels. The projection flips y so the bottom-up GL rows arrive top-down (ready for PNG and
  * ffmpeg rawvideo) with no row copy. Text overlays are drawn afterwards on the CPU.
- * Linked against -lOSMesa alone (no libGL/GLU: engine-notes.md), which exports the GL entry points.
+ * OSMesa alone (no libGL/GLU: engine-notes.md) exports the GL entry points; it is loaded with
+ * dlopen on the first render_create (render_glapi.h), and every call goes through GL(name).
  */
 #define _POSIX_C_SOURCE 200809L
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
-#include <GL/gl.h>
-#include <GL/glext.h>
+#include "render_glapi.h"
 
 #include "render_internal.h"
 
@@ -215,26 +213,26 @@ int render_project(const render_def *def, const render_frame_desc *frame, int pa
 /* ---- context -------------------------------------------------------------------------------- */
 
 static int make_current(const render_ctx *ctx) {
-    if (OSMesaGetCurrentContext() == ctx->osm) return 1;
+    if (GL(OSMesaGetCurrentContext)() == ctx->osm) return 1;
     LSAN_PAUSE();
-    int ok = OSMesaMakeCurrent(ctx->osm, ctx->dummy, GL_UNSIGNED_BYTE, 16, 16) == GL_TRUE;
+    int ok = GL(OSMesaMakeCurrent)(ctx->osm, ctx->dummy, GL_UNSIGNED_BYTE, 16, 16) == GL_TRUE;
     LSAN_RESUME();
     return ok;
 }
 
 static GLuint compile(GLenum type, const char *src, const char *name, char *err, size_t errlen) {
-    GLuint sh = glCreateShader(type);
-    glShaderSource(sh, 1, &src, NULL);
-    glCompileShader(sh);
+    GLuint sh = GL(glCreateShader)(type);
+    GL(glShaderSource)(sh, 1, &src, NULL);
+    GL(glCompileShader)(sh);
     GLint ok = 0;
-    glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    GL(glGetShaderiv)(sh, GL_COMPILE_STATUS, &ok);
     if (!ok) {
         char log[512] = "";
-        glGetShaderInfoLog(sh, sizeof log, NULL, log);
+        GL(glGetShaderInfoLog)(sh, sizeof log, NULL, log);
         for (char *p = log; *p; p++)
             if (*p == '\n') *p = ' ';
         render_errf(err, errlen, "render: shader %s: %s", name, log);
-        glDeleteShader(sh);
+        GL(glDeleteShader)(sh);
         return 0;
     }
     return sh;
@@ -243,20 +241,20 @@ static GLuint compile(GLenum type, const char *src, const char *name, char *err,
 static GLuint link_prog(GLuint vs, const char *fs_src, const char *name, char *err, size_t errlen) {
     GLuint fs = compile(GL_FRAGMENT_SHADER, fs_src, name, err, errlen);
     if (!fs) return 0;
-    GLuint p = glCreateProgram();
-    glAttachShader(p, vs);
-    glAttachShader(p, fs);
-    glLinkProgram(p);
-    glDeleteShader(fs);
+    GLuint p = GL(glCreateProgram)();
+    GL(glAttachShader)(p, vs);
+    GL(glAttachShader)(p, fs);
+    GL(glLinkProgram)(p);
+    GL(glDeleteShader)(fs);
     GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    GL(glGetProgramiv)(p, GL_LINK_STATUS, &ok);
     if (!ok) {
         char log[512] = "";
-        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        GL(glGetProgramInfoLog)(p, sizeof log, NULL, log);
         for (char *q = log; *q; q++)
             if (*q == '\n') *q = ' ';
         render_errf(err, errlen, "render: program %s: %s", name, log);
-        glDeleteProgram(p);
+        GL(glDeleteProgram)(p);
         return 0;
     }
     return p;
@@ -294,8 +292,8 @@ static int check_def(const render_def *d, char *err, size_t errlen) {
 static int make_fbo(render_ctx *ctx, char *err, size_t errlen) {
     int w = ctx->def.width, h = ctx->def.height;
     GLint maxrb = 0, maxs = 0;
-    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &maxrb);
-    glGetIntegerv(GL_MAX_SAMPLES, &maxs);
+    GL(glGetIntegerv)(GL_MAX_RENDERBUFFER_SIZE, &maxrb);
+    GL(glGetIntegerv)(GL_MAX_SAMPLES, &maxs);
     if (w > maxrb || h > maxrb) {
         render_errf(err, errlen, "render: size: %dx%d exceeds the renderer's limit %d", w, h, maxrb);
         return RENDER_EARG;
@@ -305,33 +303,33 @@ static int make_fbo(render_ctx *ctx, char *err, size_t errlen) {
         render_errf(err, errlen, "render: msaa: %d samples not supported (at most %d)", ctx->msaa, maxs);
         return RENDER_EARG;
     }
-    glGenFramebuffers(1, &ctx->fbo);
-    glGenRenderbuffers(1, &ctx->rb_color);
-    glGenRenderbuffers(1, &ctx->rb_depth);
-    glBindRenderbuffer(GL_RENDERBUFFER, ctx->rb_color);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
-    glBindRenderbuffer(GL_RENDERBUFFER, ctx->rb_depth);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, w, h);
-    glBindFramebuffer(GL_FRAMEBUFFER, ctx->fbo);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ctx->rb_color);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, ctx->rb_depth);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    GL(glGenFramebuffers)(1, &ctx->fbo);
+    GL(glGenRenderbuffers)(1, &ctx->rb_color);
+    GL(glGenRenderbuffers)(1, &ctx->rb_depth);
+    GL(glBindRenderbuffer)(GL_RENDERBUFFER, ctx->rb_color);
+    GL(glRenderbufferStorage)(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    GL(glBindRenderbuffer)(GL_RENDERBUFFER, ctx->rb_depth);
+    GL(glRenderbufferStorage)(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, w, h);
+    GL(glBindFramebuffer)(GL_FRAMEBUFFER, ctx->fbo);
+    GL(glFramebufferRenderbuffer)(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ctx->rb_color);
+    GL(glFramebufferRenderbuffer)(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, ctx->rb_depth);
+    if (GL(glCheckFramebufferStatus)(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         render_errf(err, errlen, "render: framebuffer: incomplete (%dx%d)", w, h);
         return RENDER_EGL;
     }
     if (ctx->msaa) {
-        glGenFramebuffers(1, &ctx->fbo_ms);
-        glGenRenderbuffers(1, &ctx->rb_ms_color);
-        glGenRenderbuffers(1, &ctx->rb_ms_depth);
-        glBindRenderbuffer(GL_RENDERBUFFER, ctx->rb_ms_color);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, ctx->msaa, GL_RGBA8, w, h);
-        glBindRenderbuffer(GL_RENDERBUFFER, ctx->rb_ms_depth);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, ctx->msaa, GL_DEPTH24_STENCIL8, w, h);
-        glBindFramebuffer(GL_FRAMEBUFFER, ctx->fbo_ms);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ctx->rb_ms_color);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+        GL(glGenFramebuffers)(1, &ctx->fbo_ms);
+        GL(glGenRenderbuffers)(1, &ctx->rb_ms_color);
+        GL(glGenRenderbuffers)(1, &ctx->rb_ms_depth);
+        GL(glBindRenderbuffer)(GL_RENDERBUFFER, ctx->rb_ms_color);
+        GL(glRenderbufferStorageMultisample)(GL_RENDERBUFFER, ctx->msaa, GL_RGBA8, w, h);
+        GL(glBindRenderbuffer)(GL_RENDERBUFFER, ctx->rb_ms_depth);
+        GL(glRenderbufferStorageMultisample)(GL_RENDERBUFFER, ctx->msaa, GL_DEPTH24_STENCIL8, w, h);
+        GL(glBindFramebuffer)(GL_FRAMEBUFFER, ctx->fbo_ms);
+        GL(glFramebufferRenderbuffer)(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, ctx->rb_ms_color);
+        GL(glFramebufferRenderbuffer)(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
                                   ctx->rb_ms_depth);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        if (GL(glCheckFramebufferStatus)(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
             render_errf(err, errlen, "render: framebuffer: multisampled (%d samples) incomplete", ctx->msaa);
             return RENDER_EGL;
         }
@@ -346,6 +344,7 @@ int render_create(const render_def *def, render_ctx **out, char *err, size_t err
     if (!def) def = &dd;
     int rc = check_def(def, err, errlen);
     if (rc) return rc;
+    if (render_glapi_load(err, errlen) != 0) return RENDER_EGL;
     render_ctx *ctx = calloc(1, sizeof *ctx);
     if (!ctx) return RENDER_ENOMEM;
     ctx->def = *def;
@@ -357,7 +356,7 @@ int render_create(const render_def *def, render_ctx **out, char *err, size_t err
         return RENDER_ENOMEM;
     }
     LSAN_PAUSE();
-    ctx->osm = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, NULL);
+    ctx->osm = GL(OSMesaCreateContextExt)(OSMESA_RGBA, 24, 8, 0, NULL);
     LSAN_RESUME();
     if (!ctx->osm) {
         render_destroy(ctx);
@@ -369,9 +368,9 @@ int render_create(const render_def *def, render_ctx **out, char *err, size_t err
         render_errf(err, errlen, "render: OSMesa: cannot make the context current");
         return RENDER_EGL;
     }
-    const char *r = (const char *)glGetString(GL_RENDERER);
+    const char *r = (const char *)GL(glGetString)(GL_RENDERER);
     snprintf(ctx->renderer, sizeof ctx->renderer, "%s", r ? r : "?");
-    const char *ver = (const char *)glGetString(GL_VERSION);
+    const char *ver = (const char *)GL(glGetString)(GL_VERSION);
     if (!ver || atof(ver) < 3.0) {
         render_errf(err, errlen, "render: OpenGL: version %s, need 3.0 (framebuffer objects)", ver ? ver : "?");
         render_destroy(ctx);
@@ -393,14 +392,14 @@ int render_create(const render_def *def, render_ctx **out, char *err, size_t err
     for (int p = 0; p < P_COUNT; p++) {
         ctx->prog[p] = link_prog(vs, fs[p], names[p], err, errlen);
         if (!ctx->prog[p]) {
-            glDeleteShader(vs);
+            GL(glDeleteShader)(vs);
             render_destroy(ctx);
             return RENDER_EGL;
         }
-        for (int u = 0; u < U_COUNT; u++) ctx->uni[p][u] = glGetUniformLocation(ctx->prog[p], unames[u]);
+        for (int u = 0; u < U_COUNT; u++) ctx->uni[p][u] = GL(glGetUniformLocation)(ctx->prog[p], unames[u]);
     }
-    glDeleteShader(vs);
-    GLenum e = glGetError();
+    GL(glDeleteShader)(vs);
+    GLenum e = GL(glGetError)();
     if (e != GL_NO_ERROR) {
         render_errf(err, errlen, "render: context: OpenGL error 0x%04x during setup", (unsigned)e);
         render_destroy(ctx);
@@ -415,14 +414,14 @@ void render_destroy(render_ctx *ctx) {
     if (ctx->osm) {
         if (make_current(ctx)) {
             for (int p = 0; p < P_COUNT; p++)
-                if (ctx->prog[p]) glDeleteProgram(ctx->prog[p]);
+                if (ctx->prog[p]) GL(glDeleteProgram)(ctx->prog[p]);
             GLuint fb[2] = {ctx->fbo, ctx->fbo_ms};
             GLuint rb[4] = {ctx->rb_color, ctx->rb_depth, ctx->rb_ms_color, ctx->rb_ms_depth};
-            glDeleteFramebuffers(2, fb);
-            glDeleteRenderbuffers(4, rb);
+            GL(glDeleteFramebuffers)(2, fb);
+            GL(glDeleteRenderbuffers)(4, rb);
         }
-        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
-        OSMesaDestroyContext(ctx->osm);
+        GL(OSMesaMakeCurrent)(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
+        GL(OSMesaDestroyContext)(ctx->osm);
     }
     if (ctx->s) {
         render_mesh_free(&ctx->s->mesh);
@@ -440,17 +439,17 @@ static void draw_range(render_mesh *m, int i0, int i1, int *tris) {
     if (i1 < 0) i1 = m->ni;
     if (i1 <= i0 || m->oom) return;
     const GLsizei stride = RENDER_VTX_FLOATS * sizeof(float);
-    glVertexPointer(3, GL_FLOAT, stride, m->v);
-    glNormalPointer(GL_FLOAT, stride, m->v + 3);
-    glTexCoordPointer(3, GL_FLOAT, stride, m->v + 6);
-    glDrawElements(GL_TRIANGLES, i1 - i0, GL_UNSIGNED_INT, m->idx + i0);
+    GL(glVertexPointer)(3, GL_FLOAT, stride, m->v);
+    GL(glNormalPointer)(GL_FLOAT, stride, m->v + 3);
+    GL(glTexCoordPointer)(3, GL_FLOAT, stride, m->v + 6);
+    GL(glDrawElements)(GL_TRIANGLES, i1 - i0, GL_UNSIGNED_INT, m->idx + i0);
     *tris += (i1 - i0) / 3;
 }
 
 static void draw_mesh(render_mesh *m, int *tris) { draw_range(m, 0, -1, tris); }
 
 static void u3(GLint loc, double a, double b, double c) {
-    if (loc >= 0) glUniform3f(loc, (float)a, (float)b, (float)c);
+    if (loc >= 0) GL(glUniform3f)(loc, (float)a, (float)b, (float)c);
 }
 
 static double worm_rmax(const render_curve *c) {
@@ -515,21 +514,21 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
     double Lxy = hypot(L[0], L[1]);
     double Ldir[2] = {Lxy > 0 ? L[0] / Lxy : 0, Lxy > 0 ? L[1] / Lxy : 0};
 
-    glBindFramebuffer(GL_FRAMEBUFFER, ctx->msaa ? ctx->fbo_ms : ctx->fbo);
-    glDisable(GL_SCISSOR_TEST);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glDepthMask(GL_TRUE);
-    glStencilMask(0xFF);
-    glClearColor(0, 0, 0, 0);
-    glClearDepth(1.0);
-    glClearStencil(0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_NORMAL_ARRAY);
-    glEnableClientState(GL_TEXTURE_COORD_ARRAY);
-    glMatrixMode(GL_MODELVIEW);
-    glLoadIdentity();
-    glDisable(GL_CULL_FACE);
+    GL(glBindFramebuffer)(GL_FRAMEBUFFER, ctx->msaa ? ctx->fbo_ms : ctx->fbo);
+    GL(glDisable)(GL_SCISSOR_TEST);
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    GL(glDepthMask)(GL_TRUE);
+    GL(glStencilMask)(0xFF);
+    GL(glClearColor)(0, 0, 0, 0);
+    GL(glClearDepth)(1.0);
+    GL(glClearStencil)(0);
+    GL(glClear)(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    GL(glEnableClientState)(GL_VERTEX_ARRAY);
+    GL(glEnableClientState)(GL_NORMAL_ARRAY);
+    GL(glEnableClientState)(GL_TEXTURE_COORD_ARRAY);
+    GL(glMatrixMode)(GL_MODELVIEW);
+    GL(glLoadIdentity)();
+    GL(glDisable)(GL_CULL_FACE);
 
     for (int p = 0; p < f->npanels && rc == RENDER_OK; p++) {
         const render_panel *pan = &f->panels[p];
@@ -539,9 +538,9 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
         double Wu = cam->width_um, Hu = cam->width_um * H / pw, umpp = Wu / pw;
         double ox = cam->cx_um, oy = cam->cy_um;
         double aa_um = ctx->msaa ? 0.0 : 1.2 * umpp; /* outline fringes replace MSAA */
-        glViewport(x0, 0, pw, H);
-        glScissor(x0, 0, pw, H);
-        glEnable(GL_SCISSOR_TEST);
+        GL(glViewport)(x0, 0, pw, H);
+        GL(glScissor)(x0, 0, pw, H);
+        GL(glEnable)(GL_SCISSOR_TEST);
 
         /* Centrelines of this panel's worms (relative to the camera). */
         double zhi = 1.0, rmax[RENDER_MAX_WORMS];
@@ -570,17 +569,17 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
         proj[10] = -2.0 / (zhi - zlo);
         proj[14] = (zhi + zlo) / (zhi - zlo);
         proj[15] = 1.0;
-        glMatrixMode(GL_PROJECTION);
-        glLoadMatrixd(proj);
+        GL(glMatrixMode)(GL_PROJECTION);
+        GL(glLoadMatrixd)(proj);
 
         /* 1. agar (grid of vertex colours in lab coordinates), plate rim */
-        glDisable(GL_DEPTH_TEST);
-        glDisable(GL_STENCIL_TEST);
-        glDisable(GL_BLEND);
+        GL(glDisable)(GL_DEPTH_TEST);
+        GL(glDisable)(GL_STENCIL_TEST);
+        GL(glDisable)(GL_BLEND);
         /* Full colour masks wherever possible: a partial mask makes llvmpipe read-modify-write
          * every pixel. Alpha stays 0 through the agar and groove passes (the shadow uses it). */
-        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-        glUseProgram(ctx->prog[P_VCOL]);
+        GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        GL(glUseProgram)(ctx->prog[P_VCOL]);
         const double agar[3] = {d->agar_rgb[0] / 255.0, d->agar_rgb[1] / 255.0, d->agar_rgb[2] / 255.0};
         render_mesh_clear(m);
         render_mesh_agar(m, ox, oy, Wu, Hu, umpp, pw, agar, d->agar_grain, d->vignette, Ldir);
@@ -590,11 +589,11 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
             render_mesh_plate_rim(m, pan->plate_cx_um - ox, pan->plate_cy_um - oy, pan->plate_radius_um,
                                   Wu, Hu, umpp);
             if (m->ni) {
-                glEnable(GL_BLEND);
-                glBlendEquation(GL_FUNC_ADD);
-                glBlendFunc(GL_DST_COLOR, GL_ZERO);
+                GL(glEnable)(GL_BLEND);
+                GL(glBlendEquation)(GL_FUNC_ADD);
+                GL(glBlendFunc)(GL_DST_COLOR, GL_ZERO);
                 draw_mesh(m, &tris);
-                glDisable(GL_BLEND);
+                GL(glDisable)(GL_BLEND);
             }
         }
 
@@ -609,27 +608,27 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
                 render_mesh_track(m, w->track_x, w->track_y, w->ntrack, ox, oy, hw, 1.5 * umpp, 0);
             }
             if (m->ni) {
-                glUseProgram(ctx->prog[P_GROOVE]);
+                GL(glUseProgram)(ctx->prog[P_GROOVE]);
                 u3(ctx->uni[P_GROOVE][U_L], L[0], L[1], L[2]);
                 u3(ctx->uni[P_GROOVE][U_A], d->groove_depth, 0, 0);
-                glEnable(GL_BLEND);
-                glBlendEquation(GL_FUNC_ADD);
-                glBlendFunc(GL_DST_COLOR, GL_SRC_COLOR);
-                glEnable(GL_STENCIL_TEST);
-                glStencilFunc(GL_EQUAL, 0, 0xFF);
-                glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+                GL(glEnable)(GL_BLEND);
+                GL(glBlendEquation)(GL_FUNC_ADD);
+                GL(glBlendFunc)(GL_DST_COLOR, GL_SRC_COLOR);
+                GL(glEnable)(GL_STENCIL_TEST);
+                GL(glStencilFunc)(GL_EQUAL, 0, 0xFF);
+                GL(glStencilOp)(GL_KEEP, GL_KEEP, GL_INCR);
                 draw_mesh(m, &tris);
-                glDisable(GL_STENCIL_TEST);
-                glDisable(GL_BLEND);
+                GL(glDisable)(GL_STENCIL_TEST);
+                GL(glDisable)(GL_BLEND);
             }
         }
 
         /* 2b. annotation paths: flat colour, anti-aliased edges */
         if (pan->npaths > 0) {
-            glUseProgram(ctx->prog[P_FLAT]);
-            glEnable(GL_BLEND);
-            glBlendEquation(GL_FUNC_ADD);
-            glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+            GL(glUseProgram)(ctx->prog[P_FLAT]);
+            GL(glEnable)(GL_BLEND);
+            GL(glBlendEquation)(GL_FUNC_ADD);
+            GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
             for (int i = 0; i < pan->npaths && i < RENDER_MAX_PATHS; i++) {
                 const render_path *pa = &pan->paths[i];
                 if (pa->n < 2 || !pa->x || !pa->y) continue;
@@ -639,7 +638,7 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
                 u3(ctx->uni[P_FLAT][U_A], pa->rgb[0] / 255.0, pa->rgb[1] / 255.0, pa->rgb[2] / 255.0);
                 draw_mesh(m, &tris);
             }
-            glDisable(GL_BLEND);
+            GL(glDisable)(GL_BLEND);
         }
 
         /* 3. shadows: darkness into alpha (max), then colour *= 1 - alpha */
@@ -650,16 +649,16 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
                 double dx = -L[0] / L[2] * h, dy = -L[1] / L[2] * h;
                 render_mesh_ribbon(m, &s->curve[i], dx, dy, 1.0, 0.45 * rmax[i] + 1.5 * umpp, 0);
             }
-            glUseProgram(ctx->prog[P_SHADOW]);
+            GL(glUseProgram)(ctx->prog[P_SHADOW]);
             u3(ctx->uni[P_SHADOW][U_A], d->shadow, 0.35, 0);
-            glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
-            glEnable(GL_BLEND);
-            glBlendEquation(GL_MAX);
+            GL(glColorMask)(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+            GL(glEnable)(GL_BLEND);
+            GL(glBlendEquation)(GL_MAX);
             draw_mesh(m, &tris);
-            glBlendEquation(GL_FUNC_ADD);
-            glBlendFunc(GL_ZERO, GL_ONE_MINUS_DST_ALPHA);
-            glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
-            glUseProgram(ctx->prog[P_FLAT]);
+            GL(glBlendEquation)(GL_FUNC_ADD);
+            GL(glBlendFunc)(GL_ZERO, GL_ONE_MINUS_DST_ALPHA);
+            GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+            GL(glUseProgram)(ctx->prog[P_FLAT]);
             u3(ctx->uni[P_FLAT][U_A], 0, 0, 0);
             /* only over the shadows' bounding box (clipped to the view): a full-panel pass with a
              * partial colour mask is one of the most expensive things llvmpipe does here */
@@ -682,14 +681,14 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
                 render_mesh_quad(m, xy, 0, zz, zz);
                 draw_mesh(m, &tris);
             }
-            glDisable(GL_BLEND);
-            glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+            GL(glDisable)(GL_BLEND);
+            GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
         }
 
         /* 4. worms */
-        glEnable(GL_DEPTH_TEST);
-        glDepthFunc(GL_LESS);
-        glUseProgram(ctx->prog[P_WORM]);
+        GL(glEnable)(GL_DEPTH_TEST);
+        GL(glDepthFunc)(GL_LESS);
+        GL(glUseProgram)(ctx->prog[P_WORM]);
         for (int i = 0; i < pan->nworms; i++) {
             const render_worm *w = &pan->worms[i];
             const GLint *U = ctx->uni[P_WORM];
@@ -706,18 +705,18 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
             u3(U[U_C], w->ventral > 0 ? 1.0 : w->ventral < 0 ? -1.0 : 0.0, 0, 0);
             draw_range(m, 0, body, &tris);
             if (aa_um > 0) { /* outline fringe: blended, depth-tested, no depth writes */
-                glEnable(GL_BLEND);
-                glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-                glDepthMask(GL_FALSE);
+                GL(glEnable)(GL_BLEND);
+                GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+                GL(glDepthMask)(GL_FALSE);
                 draw_range(m, body, -1, &tris);
-                glDepthMask(GL_TRUE);
-                glDisable(GL_BLEND);
+                GL(glDepthMask)(GL_TRUE);
+                GL(glDisable)(GL_BLEND);
             }
         }
-        glDisable(GL_DEPTH_TEST);
+        GL(glDisable)(GL_DEPTH_TEST);
 
         /* 5. head markers */
-        glUseProgram(ctx->prog[P_FLAT]);
+        GL(glUseProgram)(ctx->prog[P_FLAT]);
         u3(ctx->uni[P_FLAT][U_A], d->head_rgb[0] / 255.0, d->head_rgb[1] / 255.0, d->head_rgb[2] / 255.0);
         render_mesh_clear(m);
         for (int i = 0; i < pan->nworms; i++) {
@@ -726,31 +725,31 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
             if (r < 2.5 * umpp) r = 2.5 * umpp;
             render_mesh_disc(m, s->curve[i].x[0], s->curve[i].y[0], r, 0, 24, aa_um);
         }
-        glEnable(GL_BLEND);
-        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+        GL(glEnable)(GL_BLEND);
+        GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
         draw_mesh(m, &tris);
-        glDisable(GL_BLEND);
+        GL(glDisable)(GL_BLEND);
         if (m->oom) {
             render_errf(err, errlen, "render: panel %d: out of memory building geometry", p);
             rc = RENDER_ENOMEM;
         }
     }
-    glUseProgram(0);
-    glDisable(GL_SCISSOR_TEST);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    GL(glUseProgram)(0);
+    GL(glDisable)(GL_SCISSOR_TEST);
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     if (rc) return rc;
-    glFinish();
+    GL(glFinish)();
     double t1 = now_ms();
 
     if (ctx->msaa) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, ctx->fbo_ms);
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, ctx->fbo);
-        glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo_ms);
+        GL(glBindFramebuffer)(GL_DRAW_FRAMEBUFFER, ctx->fbo);
+        GL(glBlitFramebuffer)(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, ctx->fbo);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, W, H, GL_RGB, GL_UNSIGNED_BYTE, rgb);
-    GLenum e = glGetError();
+    GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo);
+    GL(glPixelStorei)(GL_PACK_ALIGNMENT, 1);
+    GL(glReadPixels)(0, 0, W, H, GL_RGB, GL_UNSIGNED_BYTE, rgb);
+    GLenum e = GL(glGetError)();
     double t2 = now_ms();
     if (e != GL_NO_ERROR) {
         render_errf(err, errlen, "render: frame: OpenGL error 0x%04x", (unsigned)e);

@@ -148,6 +148,37 @@ static void t_unreadable_input(void **state) {
     unlink(junk);
 }
 
+/* OSMesa is loaded only when rendering: a missing library is a one-line error (exit 1) that
+ * names it, nothing is written, and commands that do not render never need it. */
+static void t_osmesa_missing(void **state) {
+    (void)state;
+    const char *in = tu_fixture("render/tiny.wcon");
+    char out[4096], cmd[16800], *msg = NULL;
+    snprintf(out, sizeof out, "%s", tu_tmppath("render_nomesa.mp4"));
+    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' render '%s' -o '%s' 2>&1", cli(), in, out);
+    int st = tu_run(cmd, &msg);
+    print_message("without OSMesa -> %d: %s", st, msg ? msg : "");
+    assert_int_equal(st, 1);
+    assert_non_null(msg);
+    assert_non_null(strstr(msg, "cannot load OSMesa"));
+    assert_non_null(strstr(msg, "/nonexistent/libOSMesa.so.8"));
+    int lines = 0;
+    for (const char *c = msg; *c; c++) lines += *c == '\n';
+    assert_int_equal(lines, 1);
+    free(msg);
+    assert_false(exists(out));
+    assert_int_equal(leftovers(out), 0);
+    /* not needed by commands that do not render, and not even loaded by them */
+    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' info '%s' >/dev/null 2>&1", cli(), in);
+    assert_int_equal(tu_run(cmd, NULL), 0);
+    snprintf(cmd, sizeof cmd, "LD_DEBUG=libs '%s' --version 2>&1 | grep -c 'calling init:.*libOSMesa' || true", cli());
+    msg = NULL;
+    assert_int_equal(tu_run(cmd, &msg), 0);
+    assert_non_null(msg);
+    assert_int_equal(atoi(msg), 0);
+    free(msg);
+}
+
 /* 0.3 s of recording at 10 fps -> frames at 0, 0.1, 0.2, 0.3 s: 4 PNGs of the size asked for. */
 static void t_png_directory(void **state) {
     (void)state;
@@ -386,7 +417,7 @@ int main(void) {
         cmocka_unit_test(t_png_directory),     cmocka_unit_test(t_compare_side_by_side),
         cmocka_unit_test(t_mp4_frames),        cmocka_unit_test(t_recorded_worm),
         cmocka_unit_test(t_scene_input),       cmocka_unit_test(t_help),
-        cmocka_unit_test(t_run_movie),
+        cmocka_unit_test(t_run_movie),        cmocka_unit_test(t_osmesa_missing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
