@@ -292,24 +292,73 @@ static void t_power_law_matches(void **state) {
     tu_csv_free(&pw);
 }
 
+/* The phi fit of Fig4_SCRIPT (fminsearch from 1.15) on CB4853. Where Newton (ours) and fsolve
+ * (the reference) both converge on every frame, the objective must agree closely; phi itself is
+ * not identifiable on this recording: the objective varies by < 0.3 % over phi = 0.26 ... 0.6,
+ * where both root finders leave frames unconverged (the reference's value at phi = 0.2875 came
+ * out as 6.0e-5 and 3.5e-5 in two evaluations 1e-16 apart). So the fits are compared by the
+ * objective: each code's best phi must be as good as the other's to within 1e-3. */
 static void t_phi_fit_matches(void **state) {
     NEED_CB(d);
-    if (access(tu_fixture("reference/cb4853_phi_fit.csv"), R_OK) != 0) {
+    const char *path = tu_fixture("reference/cb4853_phi_fit.csv");
+    if (access(path, R_OK) != 0) {
         /* the Octave phi fit takes over an hour (tests/fixtures/reference/README.md) */
         print_message("SKIP: fixture reference/cb4853_phi_fit.csv has not been generated\n");
         skip();
     }
     tu_csv pf;
     load_fixture("reference/cb4853_phi_fit.csv", &pf);
-    double phi_ref = tu_csv_get(&pf, 0, "phi");
-    rft_power_def p = fig4_params(1.0);
+    double phi_ref = tu_csv_get(&pf, 0, "phi"), obj_ref = tu_csv_get(&pf, 0, "objective");
+    tu_csv_free(&pf);
+    /* the trace: after "# trace", a header "eval,phi,objective" and one row per evaluation */
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char line[512];
+    int in_trace = 0, ntr = 0;
+    double tphi[200], tobj[200];
+    while (fgets(line, sizeof line, f)) {
+        if (!strncmp(line, "# trace", 7)) { in_trace = 1; continue; }
+        int ev;
+        if (in_trace && ntr < 200 && sscanf(line, "%d,%lf,%lf", &ev, &tphi[ntr], &tobj[ntr]) == 3) ntr++;
+    }
+    fclose(f);
+    assert_true(ntr > 5);
+    rft_power_def base = fig4_params(1.0);
+    int n = d->kin.nframes - 1;
+    double *rbm = malloc(sizeof(double) * 3 * (size_t)n);
+    assert_non_null(rbm);
+    int ncmp = 0;
+    double worst = 0;
+    for (int i = 0; i < ntr; i++) {
+        if (tphi[i] < 0.7) continue; /* below ~0.7 both root finders leave frames (and fminsearch
+                                        tries phi = 0, where gamma_n = 0 has no solution) */
+        rft_power_def q = rft_power_apply_phi(base, tphi[i]);
+        int nfail = 0;
+        assert_int_equal(rft_power_solve(&d->kin, &q, rbm, &nfail, NULL), RFT_OK);
+        if (nfail) continue;
+        double obj = rft_power_objective(&d->kin, rbm);
+        worst = fmax(worst, tu_reldiff(obj, tobj[i]));
+        ncmp++;
+    }
+    print_message("phi objective vs the reference at %d of its %d evaluations (phi >= 0.7, every frame "
+                  "converged): worst rel. diff %.3g\n", ncmp, ntr, worst);
+    assert_true(ncmp >= 4);
+    assert_true(worst < 1e-4);
+    /* the fits: ours by Nelder-Mead from 1.15, as the reference */
     rft_fit_def fd = rft_fit_default_def();
     fd.method = RFT_FIT_NELDER_MEAD;
     rft_fit_result res;
-    assert_int_equal(rft_fit_phi(&d->kin, 1, &p, &fd, &res), RFT_OK);
-    print_message("phi (Nelder-Mead from 1.15) = %.8g, reference %.8g, %d evals\n", res.value, phi_ref, res.evals);
-    assert_true(tu_reldiff(res.value, phi_ref) < 1e-3);
-    tu_csv_free(&pf);
+    assert_int_equal(rft_fit_phi(&d->kin, 1, &base, &fd, &res), RFT_OK);
+    rft_power_def q = rft_power_apply_phi(base, phi_ref);
+    assert_int_equal(rft_power_solve(&d->kin, &q, rbm, NULL, NULL), RFT_OK);
+    double ours_at_ref = rft_power_objective(&d->kin, rbm);
+    print_message("phi fit: ours %.6g (objective %.8g, %d evals), reference %.6g (objective %.8g by fsolve, "
+                  "%.8g by ours)\n", res.value, res.error, res.evals, phi_ref, obj_ref, ours_at_ref);
+    assert_true(res.error <= ours_at_ref * (1 + 1e-3)); /* ours is as good by our objective */
+    assert_true(res.error <= obj_ref * (1 + 1e-3));     /* and by the reference's value */
+    assert_true(ours_at_ref <= res.error * (1 + 1e-3)); /* the reference's phi is in the same valley */
+    assert_true(res.value > 0.2 && res.value < 0.7 && phi_ref > 0.2 && phi_ref < 0.7);
+    free(rbm);
 }
 
 static void t_direction_of_travel(void **state) {
