@@ -99,6 +99,20 @@ static void draw_axes(cairo_t *cr, const axes *a, const char *xlabel, const char
     }
 }
 
+/* A white W x H page with a bold title (font size, baseline offset), ready for normal text. */
+static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf) {
+    *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    cairo_t *cr = cairo_create(*sf);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, size);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    if (title) text_at(cr, W / 2.0, ty, title, 0.5, 0);
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    return cr;
+}
+
 static int finish(cairo_surface_t *s, cairo_t *cr, FILE *f, char *err, size_t errlen) {
     cairo_status_t st = cairo_status(cr);
     cairo_destroy(cr);
@@ -290,15 +304,8 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
     if (gait && ref_ok(ref)) /* show the reference whole */
         for (int e = 0; e < 2; e++) kmin = fmin(kmin, ref->K[e]), kmax = fmax(kmax, ref->K[e]);
     if (kmax <= kmin * 1.01) kmin /= 2, kmax *= 2;
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size(cr, 16);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    if (title) text_at(cr, W / 2.0, 14, title, 0.5, 0);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_surface_t *sf;
+    cairo_t *cr = page(W, H, title, 16, 14, &sf);
     for (int p = 0; p < (gait ? 4 : 2); p++) {
         int col = p / 2, row = p % 2;
         double x0 = 90 + col * 750.0, x1 = gait ? x0 + 640 : W - 30.0;
@@ -321,15 +328,8 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
     if (!isfinite(lo)) lo = 1, hi = 100;
     double l0 = floor(log10(lo) - 0.05), l1 = ceil(log10(hi) + 0.05);
     if (l1 <= l0) l1 = l0 + 1;
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size(cr, 15);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    if (title) text_at(cr, W / 2.0, 12, title, 0.5, 0);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_surface_t *sf;
+    cairo_t *cr = page(W, H, title, 15, 12, &sf);
     axes a = {80, W - 20.0, 50, H - 130.0, -0.5, nb - 0.5, l0, l1, 1};
     if (nb == 0) a.x1 = 0.5;
     draw_axes(cr, &a, NULL, "fitted drag ratio K", 0);
@@ -377,15 +377,8 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
     if (!isfinite(lo)) lo = 0.5, hi = 1.5;
     lo = fmin(lo, 1.0), hi = fmax(hi, 1.0);
     if (hi - lo < 0.1) lo -= 0.05, hi += 0.05;
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size(cr, 16);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    if (title) text_at(cr, W / 2.0, 14, title, 0.5, 0);
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_surface_t *sf;
+    cairo_t *cr = page(W, H, title, 16, 14, &sf);
     axes a = {90, W - 30.0, 50, H - 60.0, floor(log10(kmin)) - 0.05, ceil(log10(kmax) + 1e-9) + 0.05,
               lo - 0.06 * (hi - lo), hi + 0.12 * (hi - lo), 0};
     draw_axes(cr, &a, "best-fit drag ratio K (diverged: right edge)", "distance / distance at best fit", 1);

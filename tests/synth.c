@@ -3,6 +3,7 @@
 #include "synth.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -163,4 +164,20 @@ void synth_noise(double *v, int n, double sd, unsigned long long *seed) {
         }
         v[i] += sd * sqrt(-2 * log(u[0])) * cos(2 * M_PI * u[1]);
     }
+}
+
+int synth_write_csv(const char *path, const double *X, const double *Y, int nframes, int npts,
+                    double length_um, double fps) {
+    FILE *f = fopen(path, "w");
+    if (!f) return -1;
+    fprintf(f, "frame,t_s");
+    for (int p = 0; p < npts; p++) fprintf(f, ",x%d_um,y%d_um", p, p);
+    fprintf(f, "\n");
+    for (int fr = 0; fr < nframes; fr++) {
+        fprintf(f, "%d,%.9g", fr, fr / fps);
+        for (int p = 0; p < npts; p++)
+            fprintf(f, ",%.12g,%.12g", length_um * X[(size_t)fr * npts + p], length_um * Y[(size_t)fr * npts + p]);
+        fprintf(f, "\n");
+    }
+    return fclose(f) == 0 ? 0 : -1;
 }

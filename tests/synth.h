@@ -19,6 +19,11 @@ int synth_move_linear(const double *bodyX, const double *bodyY, int npts, int nf
  * s_p = p/(npts-1)), the head at the largest arclength: a worm moving along its own track. */
 void synth_track(double A, double lambda_x, double sigma, int npts, double *x, double *y);
 
+/* Write postures X, Y ([nframes * npts], frame-major, body lengths) as a wormcrawl skeleton CSV
+ * (frame,t_s,x0_um,y0_um,...) scaled by length_um, at fps; 0, or -1 when the file fails. */
+int synth_write_csv(const char *path, const double *X, const double *Y, int nframes, int npts,
+                    double length_um, double fps);
+
 /* Gaussian noise with standard deviation sd (deterministic xorshift + Box-Muller from seed). */
 void synth_noise(double *v, int n, double sd, unsigned long long *seed);
 

@@ -953,17 +953,7 @@ static void write_moved_csv(const char *path, double K, int nf) {
     assert_true(BX && BY && X && Y);
     synth_wave(0.9, 0.65, 0.4 / SY_FPS, np, nf, BX, BY); /* 0.4 Hz, wavelength 0.65 L */
     assert_int_equal(synth_move_linear(BX, BY, np, nf, K, X, Y), 0);
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f, "frame,t_s");
-    for (int p = 0; p < np; p++) fprintf(f, ",x%d_um,y%d_um", p, p);
-    fprintf(f, "\n");
-    for (int fr = 0; fr < nf; fr++) {
-        fprintf(f, "%d,%.9g", fr, fr / SY_FPS);
-        for (int p = 0; p < np; p++) fprintf(f, ",%.12g,%.12g", 1000 * X[fr * np + p], 1000 * Y[fr * np + p]);
-        fprintf(f, "\n");
-    }
-    assert_int_equal(fclose(f), 0);
+    assert_int_equal(synth_write_csv(path, X, Y, nf, np, 1000.0, SY_FPS), 0);
     free(BX);
     free(BY);
     free(X);

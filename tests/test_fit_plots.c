@@ -22,19 +22,7 @@
 static const double k_known[NREC] = {3, 7, 30, 200};
 static const double PSI0 = 0.8;
 
-static const char *cli(void) {
-    const char *c = getenv("WC_CLI");
-    return c ? c : "wormcrawl";
-}
-
-static int run(const char *args) {
-    char cmd[20000];
-    snprintf(cmd, sizeof cmd, "'%s' %s >/dev/null 2>/dev/null", cli(), args);
-    char *out = NULL;
-    int rc = tu_run(cmd, &out);
-    free(out);
-    return rc;
-}
+static int run(const char *args) { return tu_cli_run(NULL, "%s", args); }
 
 static char g_dir[4096];
 
@@ -50,17 +38,7 @@ static int setup(void **s) {
         if (synth_move_linear(bx, by, NP, NF, k_known[r], X, Y)) return -1;
         char p[4300];
         snprintf(p, sizeof p, "%s/rec_%03d.csv", g_dir, (int)k_known[r]);
-        FILE *f = fopen(p, "w");
-        if (!f) return -1;
-        fprintf(f, "frame,t_s");
-        for (int q = 0; q < NP; q++) fprintf(f, ",x%d_um,y%d_um", q, q);
-        fprintf(f, "\n");
-        for (int fr = 0; fr < NF; fr++) {
-            fprintf(f, "%d,%.9g", fr, fr / 30.0);
-            for (int q = 0; q < NP; q++) fprintf(f, ",%.10g,%.10g", 1000 * X[fr * NP + q], 1000 * Y[fr * NP + q]);
-            fprintf(f, "\n");
-        }
-        fclose(f);
+        if (synth_write_csv(p, X, Y, NF, NP, 1000.0, 30.0)) return -1;
     }
     free(bx);
     free(by);

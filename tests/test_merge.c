@@ -18,31 +18,6 @@
 #define NREC 5
 static const double k_known[NREC] = {5, 10, 20, 40, 80};
 
-static const char *cli(void) {
-    const char *c = getenv("WC_CLI");
-    return c ? c : "wormcrawl";
-}
-
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
-static int run(const char *errpath, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static int run(const char *errpath, const char *fmt, ...) {
-    char args[16384], cmd[20000];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
-    snprintf(cmd, sizeof cmd, "'%s' %s >/dev/null 2>'%s'", cli(), args, errpath ? errpath : "/dev/null");
-    char *out = NULL;
-    int rc = tu_run(cmd, &out);
-    free(out);
-    return rc;
-}
 
 static char g_dir[4096];
 
@@ -59,17 +34,7 @@ static int setup(void **s) {
         if (synth_move_linear(bx, by, NP, NF, k_known[r], X, Y)) return -1;
         char p[4300];
         snprintf(p, sizeof p, "%s/rec_%03d.csv", g_dir, (int)k_known[r]);
-        FILE *f = fopen(p, "w");
-        if (!f) return -1;
-        fprintf(f, "frame,t_s");
-        for (int q = 0; q < NP; q++) fprintf(f, ",x%d_um,y%d_um", q, q);
-        fprintf(f, "\n");
-        for (int fr = 0; fr < NF; fr++) {
-            fprintf(f, "%d,%.9g", fr, fr / 30.0);
-            for (int q = 0; q < NP; q++) fprintf(f, ",%.10g,%.10g", 1000 * X[fr * NP + q], 1000 * Y[fr * NP + q]);
-            fprintf(f, "\n");
-        }
-        fclose(f);
+        if (synth_write_csv(p, X, Y, NF, NP, 1000.0, 30.0)) return -1;
     }
     char p[4300];
     snprintf(p, sizeof p, "%s/rec_broken.csv", g_dir);
@@ -102,7 +67,7 @@ static void t_fit_dir_shards_merge(void **s) {
     if (wt2) snprintf(extra, sizeof extra, "'%s'", wt2);
     else print_message("SKIP (part): shared data wt2/CB4853_short.wcon is absent\n");
     /* a broken file in the list: exit 1, an error row, the rest complete */
-    assert_int_equal(run(NULL, "fit '%s' %s --estimator robust -j 2 -o '%s' --strain-table '%s'", g_dir, extra, full,
+    assert_int_equal(tu_cli_run(NULL, "fit '%s' %s --estimator robust -j 2 -o '%s' --strain-table '%s'", g_dir, extra, full,
                          sfull),
                      1);
     tu_csv c;
@@ -140,13 +105,13 @@ static void t_fit_dir_shards_merge(void **s) {
     /* three shards, 1-based, merged in any order = the unsharded table */
     for (int k = 0; k < 3; k++) {
         snprintf(part[k], sizeof part[k], "%s", tu_tmppath(k == 0 ? "fit_p1.csv" : k == 1 ? "fit_p2.csv" : "fit_p3.csv"));
-        assert_true(run(NULL, "fit '%s' %s --estimator robust -j 1 --shard %d/3 -o '%s'", g_dir, extra, k + 1, part[k]) <= 1);
+        assert_true(tu_cli_run(NULL, "fit '%s' %s --estimator robust -j 1 --shard %d/3 -o '%s'", g_dir, extra, k + 1, part[k]) <= 1);
     }
     char *p1 = slurp(part[0]);
     assert_int_equal(strncmp(p1, "task,file,", 10), 0);
     assert_non_null(strstr(p1, "\n1/")); /* task 1 of shard 1 */
     free(p1);
-    assert_int_equal(run(NULL, "merge '%s' '%s' '%s' '%s' --strain-table '%s'", merged, part[2], part[0], part[1], smerged), 0);
+    assert_int_equal(tu_cli_run(NULL, "merge '%s' '%s' '%s' '%s' --strain-table '%s'", merged, part[2], part[0], part[1], smerged), 0);
     char *a = slurp(full), *b = slurp(merged);
     assert_string_equal(a, b);
     free(b);
@@ -156,22 +121,22 @@ static void t_fit_dir_shards_merge(void **s) {
     free(sb);
     /* 0-based numbering: shard 0/3 is shard 3/3 */
     snprintf(part0, sizeof part0, "%s", tu_tmppath("fit_p0.csv"));
-    assert_true(run(NULL, "fit '%s' %s --estimator robust --shard 0/3 -o '%s'", g_dir, extra, part0) <= 1);
+    assert_true(tu_cli_run(NULL, "fit '%s' %s --estimator robust --shard 0/3 -o '%s'", g_dir, extra, part0) <= 1);
     char *x0 = slurp(part0), *x3 = slurp(part[2]);
     assert_string_equal(x0, x3);
     free(x0);
     free(x3);
     /* a missing shard, a duplicated one, an unsharded table: errors */
-    assert_int_equal(run(errp, "merge '%s' '%s' '%s'", merged, part[0], part[1]), 1);
+    assert_int_equal(tu_cli_run(errp, "merge '%s' '%s' '%s'", merged, part[0], part[1]), 1);
     char *e = slurp(errp);
     assert_non_null(strstr(e, "in no part"));
     free(e);
-    assert_int_equal(run(errp, "merge '%s' '%s' '%s' '%s' '%s'", merged, part[0], part[1], part[2], part0), 1);
+    assert_int_equal(tu_cli_run(errp, "merge '%s' '%s' '%s' '%s' '%s'", merged, part[0], part[1], part[2], part0), 1);
     e = slurp(errp);
     assert_non_null(strstr(e, "in both"));
     free(e);
-    assert_int_equal(run(NULL, "merge '%s' '%s'", merged, full), 1);
-    assert_int_equal(run(NULL, "merge '%s'", merged), 2);
+    assert_int_equal(tu_cli_run(NULL, "merge '%s' '%s'", merged, full), 1);
+    assert_int_equal(tu_cli_run(NULL, "merge '%s'", merged), 2);
     /* the merged table was not overwritten by the failed merges */
     b = slurp(merged);
     assert_string_equal(a, b);
@@ -194,22 +159,22 @@ static void t_sweep_shards_merge(void **s) {
     snprintf(p1, sizeof p1, "%s", tu_tmppath("sw_p1.csv"));
     snprintf(p2, sizeof p2, "%s", tu_tmppath("sw_p2.csv"));
     const char *args = "--ratio 1.5:1000:5log --set body.segments=12,16 --seconds 2 --no-timing";
-    assert_int_equal(run(NULL, "sweep '%s' %s -o '%s'", scene_file("drag-sweep.scene"), args, full), 0);
-    assert_int_equal(run(NULL, "sweep '%s' %s --shard 0/2 -o '%s'", scene_file("drag-sweep.scene"), args, p1), 0);
-    assert_int_equal(run(NULL, "sweep '%s' %s --shard 1/2 -j 1 -o '%s'", scene_file("drag-sweep.scene"), args, p2), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s -o '%s'", tu_scene("drag-sweep.scene"), args, full), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s --shard 0/2 -o '%s'", tu_scene("drag-sweep.scene"), args, p1), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s --shard 1/2 -j 1 -o '%s'", tu_scene("drag-sweep.scene"), args, p2), 0);
     tu_csv c;
     assert_int_equal(tu_csv_load(p2, &c), 0);
     assert_int_equal(c.nrows, 5); /* tasks 1, 3, 5, 7, 9 of 10 */
     assert_string_equal(c.label[0], "1/10");
     assert_string_equal(c.label[4], "9/10");
     tu_csv_free(&c);
-    assert_int_equal(run(NULL, "merge '%s' '%s' '%s'", merged, p2, p1), 0);
+    assert_int_equal(tu_cli_run(NULL, "merge '%s' '%s' '%s'", merged, p2, p1), 0);
     char *a = slurp(full), *b = slurp(merged);
     assert_string_equal(a, b);
     free(a);
     free(b);
     /* --strain-table needs a fit table */
-    assert_int_equal(run(NULL, "merge '%s' '%s' '%s' --strain-table '%s.s'", merged, p1, p2, merged), 1);
+    assert_int_equal(tu_cli_run(NULL, "merge '%s' '%s' '%s' --strain-table '%s.s'", merged, p1, p2, merged), 1);
     unlink(full);
     unlink(merged);
     unlink(p1);
@@ -236,7 +201,7 @@ static void t_fit_resume(void **s) {
     snprintf(t, sizeof t, "%s", tu_tmppath("fit_resume.csv"));
     snprintf(errp, sizeof errp, "%s", tu_tmppath("fit_resume.err"));
     snprintf(jr, sizeof jr, "%s.done", t);
-    assert_int_equal(run(errp, "fit '%s' -v -o '%s'", g_dir, t), 1);
+    assert_int_equal(tu_cli_run(errp, "fit '%s' -v -o '%s'", g_dir, t), 1);
     assert_int_equal(count_run(errp), NREC + 1);
     char *ref = slurp(t);
     size_t n = 0;
@@ -252,7 +217,7 @@ static void t_fit_resume(void **s) {
     }
     assert_int_equal(tu_write_file(jr, j, (size_t)(p - j) + 30), 0);
     unlink(t);
-    assert_int_equal(run(errp, "fit '%s' -v --resume -o '%s'", g_dir, t), 1);
+    assert_int_equal(tu_cli_run(errp, "fit '%s' -v --resume -o '%s'", g_dir, t), 1);
     assert_int_equal(count_run(errp), NREC + 1 - 2);
     char *again = slurp(t);
     assert_string_equal(again, ref);
@@ -263,9 +228,9 @@ static void t_fit_resume(void **s) {
     FILE *fp = fopen(f, "a");
     assert_non_null(fp);
     fclose(fp); /* unchanged bytes: still resumed */
-    assert_int_equal(run(errp, "fit '%s' -v --resume -o '%s'", g_dir, t), 1);
+    assert_int_equal(tu_cli_run(errp, "fit '%s' -v --resume -o '%s'", g_dir, t), 1);
     assert_int_equal(count_run(errp), 1); /* only the broken file */
-    assert_int_equal(run(errp, "fit '%s' -v --resume --frames 60 -o '%s'", g_dir, t), 1);
+    assert_int_equal(tu_cli_run(errp, "fit '%s' -v --resume --frames 60 -o '%s'", g_dir, t), 1);
     assert_int_equal(count_run(errp), NREC + 1); /* other options: other tasks */
     free(ref);
     free(j);
@@ -280,7 +245,7 @@ static void t_fit_plot(void **s) {
     char t[4096], png[4096];
     snprintf(t, sizeof t, "%s", tu_tmppath("fit_plot.csv"));
     snprintf(png, sizeof png, "%s", tu_tmppath("fit_plot.png"));
-    assert_int_equal(run(NULL, "fit '%s/rec_*.csv' -o '%s' --plot '%s'", g_dir, t, png), 1); /* quoted glob */
+    assert_int_equal(tu_cli_run(NULL, "fit '%s/rec_*.csv' -o '%s' --plot '%s'", g_dir, t, png), 1); /* quoted glob */
     tu_csv c;
     assert_int_equal(tu_csv_load(t, &c), 0);
     assert_int_equal(c.nrows, NREC + 1);

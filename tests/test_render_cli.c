@@ -15,10 +15,6 @@
 
 #include "render.h"
 
-static const char *cli(void) {
-    const char *c = getenv("WC_CLI");
-    return c ? c : "./wormcrawl";
-}
 
 static int exists(const char *p) {
     struct stat st;
@@ -52,7 +48,7 @@ static void rm_rf(const char *p) {
 /* Run `wormcrawl render ARGS` with stderr captured; returns the exit status. */
 static int run_render(const char *args, char **out) {
     char cmd[16800];
-    snprintf(cmd, sizeof cmd, "'%s' render %s 2>&1", cli(), args);
+    snprintf(cmd, sizeof cmd, "'%s' render %s 2>&1", tu_cli(), args);
     return tu_run(cmd, out);
 }
 
@@ -155,7 +151,7 @@ static void t_osmesa_missing(void **state) {
     const char *in = tu_fixture("render/tiny.wcon");
     char out[4096], cmd[16800], *msg = NULL;
     snprintf(out, sizeof out, "%s", tu_tmppath("render_nomesa.mp4"));
-    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' render '%s' -o '%s' 2>&1", cli(), in, out);
+    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' render '%s' -o '%s' 2>&1", tu_cli(), in, out);
     int st = tu_run(cmd, &msg);
     print_message("without OSMesa -> %d: %s", st, msg ? msg : "");
     assert_int_equal(st, 1);
@@ -169,9 +165,9 @@ static void t_osmesa_missing(void **state) {
     assert_false(exists(out));
     assert_int_equal(leftovers(out), 0);
     /* not needed by commands that do not render, and not even loaded by them */
-    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' info '%s' >/dev/null 2>&1", cli(), in);
+    snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' info '%s' >/dev/null 2>&1", tu_cli(), in);
     assert_int_equal(tu_run(cmd, NULL), 0);
-    snprintf(cmd, sizeof cmd, "LD_DEBUG=libs '%s' --version 2>&1 | grep -c 'calling init:.*libOSMesa' || true", cli());
+    snprintf(cmd, sizeof cmd, "LD_DEBUG=libs '%s' --version 2>&1 | grep -c 'calling init:.*libOSMesa' || true", tu_cli());
     msg = NULL;
     assert_int_equal(tu_run(cmd, &msg), 0);
     assert_non_null(msg);
@@ -338,7 +334,7 @@ static void t_scene_input(void **state) {
     snprintf(rundir, sizeof rundir, "%s", tu_tmppath("render_run_dir"));
     snprintf(png, sizeof png, "%s", tu_tmppath("render_run.png"));
     rm_rf(rundir);
-    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' -q 2>&1", cli(), scene, rundir);
+    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' -q 2>&1", tu_cli(), scene, rundir);
     assert_int_equal(tu_run(cmd, NULL), 0);
     snprintf(args, sizeof args, "'%s' -o '%s' --size 160x120 --quiet", rundir, png);
     assert_int_equal(run_render(args, &msg), 0);
@@ -378,7 +374,7 @@ static void t_run_movie(void **state) {
     unlink(mp4);
     const char *text = "[scene]\nname = short\n[run]\nduration_s = 0.5\n";
     assert_int_equal(tu_write_file(scene, text, strlen(text)), 0);
-    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --movie '%s' --movie-size 160x120 -q 2>&1", cli(), scene, rundir, mp4);
+    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --movie '%s' --movie-size 160x120 -q 2>&1", tu_cli(), scene, rundir, mp4);
     int st = tu_run(cmd, &out);
     if (st) print_message("%s", out ? out : "");
     free(out);
@@ -395,7 +391,7 @@ static void t_run_movie(void **state) {
     free(out);
     /* a movie name that is not .mp4 is a usage error and nothing is written */
     rm_rf(rundir);
-    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --movie '%s.avi' -q 2>&1", cli(), scene, rundir, mp4);
+    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --movie '%s.avi' -q 2>&1", tu_cli(), scene, rundir, mp4);
     assert_int_equal(tu_run(cmd, NULL), 2);
     assert_false(exists(rundir));
     unlink(mp4);

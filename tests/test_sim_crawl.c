@@ -18,13 +18,6 @@
 #include "sim.h"
 #include "testutil.h"
 
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
 typedef struct {
     sim_recording r;
     sim_kinematics k;
@@ -36,7 +29,7 @@ static void run_scene(const char *name, const char *const *sets, int nsets, run_
     char err[1024];
     scene sc;
     scene_default(&sc);
-    int rc = scene_load(scene_file(name), &sc, err, sizeof err);
+    int rc = scene_load(tu_scene(name), &sc, err, sizeof err);
     if (rc) print_message("%s\n", err);
     assert_int_equal(rc, SCENE_OK);
     for (int i = 0; i < nsets; i++) assert_int_equal(scene_set(&sc, sets[i], err, sizeof err), SCENE_OK);

@@ -20,17 +20,10 @@
 #include "sim.h"
 #include "testutil.h"
 
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
 static sim_model *build(const char *name, const char *const *sets, int nsets, scene *sc,
                         char *err, size_t errlen) {
     scene_default(sc);
-    assert_int_equal(scene_load(scene_file(name), sc, err, errlen), SCENE_OK);
+    assert_int_equal(scene_load(tu_scene(name), sc, err, errlen), SCENE_OK);
     for (int i = 0; i < nsets; i++) assert_int_equal(scene_set(sc, sets[i], err, errlen), SCENE_OK);
     sim_model *m = NULL;
     int rc = scene_build(sc, &m, err, errlen);
@@ -150,7 +143,7 @@ static void t_deterministic_across_processes(void **state) {
     snprintf(d1, sizeof d1, "%s", tu_tmppath("det1"));
     snprintf(d2, sizeof d2, "%s", tu_tmppath("det2"));
     for (int k = 0; k < 2; k++) {
-        snprintf(cmd, sizeof cmd, "'%s' run '%s' -q -o '%s' --seconds 5", cli, scene_file("omega.scene"), k ? d2 : d1);
+        snprintf(cmd, sizeof cmd, "'%s' run '%s' -q -o '%s' --seconds 5", cli, tu_scene("omega.scene"), k ? d2 : d1);
         char *out = NULL;
         assert_int_equal(tu_run(cmd, &out), 0);
         free(out);
@@ -245,7 +238,7 @@ static void t_failed_run_writes_nothing(void **state) {
     char d[4096], cmd[12000], p[4200];
     snprintf(d, sizeof d, "%s", tu_tmppath("unstable"));
     snprintf(cmd, sizeof cmd, "'%s' run '%s' -q -o '%s' --set drag.scheme=explicit --set run.dt_s=1e-3 2>&1",
-             cli, scene_file("forward.scene"), d);
+             cli, tu_scene("forward.scene"), d);
     char *out = NULL;
     int rc = tu_run(cmd, &out);
     assert_int_equal(rc, 1);

@@ -13,13 +13,6 @@
 #include "sim.h"
 #include "testutil.h"
 
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
 /* write text to a scratch scene file and load it; returns the code, err filled */
 static int load_text(const char *name, const char *text, scene *sc, char *err, size_t n) {
     const char *p = tu_tmppath(name);
@@ -38,7 +31,7 @@ static void t_shipped_scenes_load_and_build(void **state) {
         scene sc;
         char err[2048];
         scene_default(&sc);
-        int rc = scene_load(scene_file(names[i]), &sc, err, sizeof err);
+        int rc = scene_load(tu_scene(names[i]), &sc, err, sizeof err);
         if (rc) print_message("%s\n", err);
         assert_int_equal(rc, SCENE_OK);
         if (strstr(names[i], "replay")) {
@@ -190,7 +183,7 @@ static void t_writer_round_trip(void **state) {
     scene a, b;
     char err[1024];
     scene_default(&a);
-    assert_int_equal(scene_load(scene_file("escape.scene"), &a, err, sizeof err), SCENE_OK);
+    assert_int_equal(scene_load(tu_scene("escape.scene"), &a, err, sizeof err), SCENE_OK);
     assert_int_equal(scene_set(&a, "omega.angle_deg=123.25", err, sizeof err), SCENE_OK);
     assert_int_equal(scene_set(&a, "drag.phi=1.15", err, sizeof err), SCENE_OK);
     char *ta = write_text(&a, "written_a.scene");

@@ -19,17 +19,10 @@
 #include "sim.h"
 #include "testutil.h"
 
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
 static sim_model *build(const char *name, const char *const *sets, int nsets, scene *sc) {
     char err[1024];
     scene_default(sc);
-    int rc = scene_load(scene_file(name), sc, err, sizeof err);
+    int rc = scene_load(tu_scene(name), sc, err, sizeof err);
     if (rc) print_message("%s\n", err);
     assert_int_equal(rc, SCENE_OK);
     for (int i = 0; i < nsets; i++) {

@@ -21,18 +21,11 @@
 #include "sim.h"
 #include "testutil.h"
 
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
 static void simulate(double K, int npts, sim_recording *r, double *fps) {
     char err[1024], set[64], pts[64];
     scene sc;
     scene_default(&sc);
-    assert_int_equal(scene_load(scene_file("forward.scene"), &sc, err, sizeof err), SCENE_OK);
+    assert_int_equal(scene_load(tu_scene("forward.scene"), &sc, err, sizeof err), SCENE_OK);
     snprintf(set, sizeof set, "drag.ratio=%.17g", K);
     snprintf(pts, sizeof pts, "run.points=%d", npts);
     assert_int_equal(scene_set(&sc, set, err, sizeof err), SCENE_OK);

@@ -12,32 +12,6 @@
 
 #include "testutil.h"
 
-static const char *cli(void) {
-    const char *c = getenv("WC_CLI");
-    return c ? c : "wormcrawl";
-}
-
-static const char *scene_file(const char *name) {
-    static char buf[4096];
-    const char *fx = getenv("WC_FIXTURES");
-    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
-    return buf;
-}
-
-/* Run the CLI with args; stderr goes to errpath (or /dev/null). Returns the exit status. */
-static int run(const char *errpath, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static int run(const char *errpath, const char *fmt, ...) {
-    char args[8192], cmd[12000];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
-    snprintf(cmd, sizeof cmd, "'%s' %s >/dev/null 2>'%s'", cli(), args, errpath ? errpath : "/dev/null");
-    char *out = NULL;
-    int rc = tu_run(cmd, &out);
-    free(out);
-    return rc;
-}
 
 /* physics.md: U/c = J0(psi0) (K-1)<sin^2> / (1 + (K-1)<sin^2>), <sin^2> = (1 - J0(2 psi0))/2
  * (the mean of sin^2(psi0 sin x) over a period). Written out here, independently of sim/. */
@@ -51,9 +25,9 @@ static void t_analytic_and_monotonic(void **s) {
     char table[4096];
     snprintf(table, sizeof table, "%s", tu_tmppath("sweep_analytic.csv"));
     /* small amplitude (5/L peak curvature), 6 s = 2.7 periods, K = 1.5 ... 1000 */
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 1.5:1000:10log --set forward.amplitude_per_L=5 --seconds 6 "
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 1.5:1000:10log --set forward.amplitude_per_L=5 --seconds 6 "
                                "--no-timing -o '%s'",
-                         scene_file("drag-sweep.scene"), table),
+                         tu_scene("drag-sweep.scene"), table),
                      0);
     tu_csv c;
     assert_int_equal(tu_csv_load(table, &c), 0);
@@ -94,19 +68,19 @@ static void t_jobs_identical(void **s) {
     snprintf(t1, sizeof t1, "%s", tu_tmppath("sweep_j1.csv"));
     snprintf(t2, sizeof t2, "%s", tu_tmppath("sweep_j2.csv"));
     const char *args = "--ratio 2,10,50,300 --set body.segments=12,20 --seconds 2 --no-timing";
-    assert_int_equal(run(NULL, "sweep '%s' %s -j 1 -o '%s'", scene_file("drag-sweep.scene"), args, t1), 0);
-    assert_int_equal(run(NULL, "sweep '%s' %s -j 2 -o '%s'", scene_file("drag-sweep.scene"), args, t2), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s -j 1 -o '%s'", tu_scene("drag-sweep.scene"), args, t1), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s -j 2 -o '%s'", tu_scene("drag-sweep.scene"), args, t2), 0);
     char *a = tu_read_file(t1, NULL), *b = tu_read_file(t2, NULL);
     assert_non_null(a);
     assert_non_null(b);
     assert_string_equal(a, b);
     /* short options with the value attached, as getopt allows (-j2 -oFILE), and --jobs=2 */
-    assert_int_equal(run(NULL, "sweep '%s' %s -j2 '-o%s'", scene_file("drag-sweep.scene"), args, t2), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s -j2 '-o%s'", tu_scene("drag-sweep.scene"), args, t2), 0);
     char *b2 = tu_read_file(t2, NULL);
     assert_non_null(b2);
     assert_string_equal(a, b2);
     free(b2);
-    assert_int_equal(run(NULL, "sweep '%s' %s --jobs=2 --output='%s'", scene_file("drag-sweep.scene"), args, t2), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' %s --jobs=2 --output='%s'", tu_scene("drag-sweep.scene"), args, t2), 0);
     b2 = tu_read_file(t2, NULL);
     assert_non_null(b2);
     assert_string_equal(a, b2);
@@ -137,14 +111,14 @@ static void t_scene_section(void **s) {
     (void)s;
     char t[4096];
     snprintf(t, sizeof t, "%s", tu_tmppath("sweep_scene.csv"));
-    assert_int_equal(run(NULL, "sweep '%s' --seconds 1 --no-timing -o '%s'", scene_file("drag-sweep.scene"), t), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --seconds 1 --no-timing -o '%s'", tu_scene("drag-sweep.scene"), t), 0);
     tu_csv c;
     assert_int_equal(tu_csv_load(t, &c), 0);
     assert_true(c.nrows >= 12);
     assert_true(tu_csv_get(&c, 0, "ratio") == 1.5);
     assert_true(tu_csv_get(&c, c.nrows - 1, "ratio") == 1000);
     tu_csv_free(&c);
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 3,30 --seconds 1 -o '%s'", scene_file("drag-sweep.scene"), t), 0);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 3,30 --seconds 1 -o '%s'", tu_scene("drag-sweep.scene"), t), 0);
     assert_int_equal(tu_csv_load(t, &c), 0);
     assert_int_equal(c.nrows, 2);
     tu_csv_free(&c);
@@ -154,18 +128,18 @@ static void t_scene_section(void **s) {
     snprintf(errp, sizeof errp, "%s", tu_tmppath("bad_sweep.err"));
     const char *txt = "[run]\nduration_s = 1\n[sweep]\nratio = 2,3\ndrag.nonsense = 1,2\n";
     assert_int_equal(tu_write_file(sc, txt, strlen(txt)), 0);
-    assert_int_equal(run(errp, "sweep '%s' -o '%s'", sc, t), 2);
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' -o '%s'", sc, t), 2);
     char *e = tu_read_file(errp, NULL);
     assert_non_null(e);
     assert_non_null(strstr(e, ":5:"));
     assert_non_null(strstr(e, "drag.nonsense"));
     free(e);
     /* usage errors */
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 1:2:3:4 -o '%s'", scene_file("drag-sweep.scene"), t), 2);
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 0:10:3log -o '%s'", scene_file("drag-sweep.scene"), t), 2);
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 0.5,2 -o '%s'", scene_file("drag-sweep.scene"), t), 2); /* K >= 1 */
-    assert_int_equal(run(NULL, "sweep '%s' --shard 5/4 -o '%s'", scene_file("drag-sweep.scene"), t), 2);
-    assert_int_equal(run(NULL, "sweep '%s'", scene_file("drag-sweep.scene")), 2);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 1:2:3:4 -o '%s'", tu_scene("drag-sweep.scene"), t), 2);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 0:10:3log -o '%s'", tu_scene("drag-sweep.scene"), t), 2);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 0.5,2 -o '%s'", tu_scene("drag-sweep.scene"), t), 2); /* K >= 1 */
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --shard 5/4 -o '%s'", tu_scene("drag-sweep.scene"), t), 2);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s'", tu_scene("drag-sweep.scene")), 2);
     unlink(sc);
     unlink(errp);
     unlink(t);
@@ -191,7 +165,7 @@ static void t_resume(void **s) {
     snprintf(errp, sizeof errp, "%s", tu_tmppath("sweep_resume.err"));
     snprintf(jr, sizeof jr, "%s.done", t);
     const char *args = "--ratio 1.5:1000:9log --seconds 2 --no-timing -v";
-    assert_int_equal(run(errp, "sweep '%s' %s -o '%s'", scene_file("drag-sweep.scene"), args, t), 0);
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' %s -o '%s'", tu_scene("drag-sweep.scene"), args, t), 0);
     assert_int_equal(tasks_run(errp), 9);
     size_t n = 0;
     char *ref = tu_read_file(t, NULL), *j = tu_read_file(jr, &n);
@@ -209,18 +183,18 @@ static void t_resume(void **s) {
     assert_true(keep < n);
     assert_int_equal(tu_write_file(jr, j, keep), 0);
     unlink(t);
-    assert_int_equal(run(errp, "sweep '%s' %s --resume -o '%s'", scene_file("drag-sweep.scene"), args, t), 0);
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' %s --resume -o '%s'", tu_scene("drag-sweep.scene"), args, t), 0);
     assert_int_equal(tasks_run(errp), 5);
     char *again = tu_read_file(t, NULL);
     assert_non_null(again);
     assert_string_equal(again, ref);
     free(again);
     /* everything finished: a rerun runs nothing */
-    assert_int_equal(run(errp, "sweep '%s' %s --resume -o '%s'", scene_file("drag-sweep.scene"), args, t), 0);
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' %s --resume -o '%s'", tu_scene("drag-sweep.scene"), args, t), 0);
     assert_int_equal(tasks_run(errp), 0);
     /* other parameters are other tasks */
-    assert_int_equal(run(errp, "sweep '%s' %s --set forward.frequency_hz=0.4 --resume -o '%s'",
-                         scene_file("drag-sweep.scene"), args, t),
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' %s --set forward.frequency_hz=0.4 --resume -o '%s'",
+                         tu_scene("drag-sweep.scene"), args, t),
                      0);
     assert_int_equal(tasks_run(errp), 9);
     free(ref);
@@ -236,8 +210,8 @@ static void t_plot(void **s) {
     char t[4096], png[4096];
     snprintf(t, sizeof t, "%s", tu_tmppath("sweep_plot.csv"));
     snprintf(png, sizeof png, "%s", tu_tmppath("sweep_plot.png"));
-    assert_int_equal(run(NULL, "sweep '%s' --ratio 2,20,200 --seconds 2 -o '%s' --plot '%s'",
-                         scene_file("drag-sweep.scene"), t, png),
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 2,20,200 --seconds 2 -o '%s' --plot '%s'",
+                         tu_scene("drag-sweep.scene"), t, png),
                      0);
     size_t n = 0;
     char *b = tu_read_file(png, &n);
@@ -264,8 +238,8 @@ static void t_gait_adaptation(void **s) {
     snprintf(t, sizeof t, "%s", tu_tmppath("sweep_gait.csv"));
     snprintf(png, sizeof png, "%s", tu_tmppath("sweep_gait.png"));
     snprintf(errp, sizeof errp, "%s", tu_tmppath("sweep_gait.err"));
-    assert_int_equal(run(errp, "sweep '%s' --ratio 1.5,10,40,100 --no-timing -o '%s' --plot '%s'",
-                         scene_file("gait-sweep.scene"), t, png),
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' --ratio 1.5,10,40,100 --no-timing -o '%s' --plot '%s'",
+                         tu_scene("gait-sweep.scene"), t, png),
                      0);
     tu_csv c;
     assert_int_equal(tu_csv_load(t, &c), 0);
@@ -298,9 +272,9 @@ static void t_gait_adaptation(void **s) {
     assert_null(strstr(e, "Fang-Yen"));
     free(e);
     /* with alpha_t fixed at buffer's, 28 Pa s is beyond K = 1e4: the plot says so and is drawn */
-    assert_int_equal(run(errp, "sweep '%s' --ratio 1.5,3 --seconds 2 --set drag.alpha_t_exponent=0 "
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' --ratio 1.5,3 --seconds 2 --set drag.alpha_t_exponent=0 "
                                "--set drag.alpha_t_Ns_m2=3.3e-3 -o '%s' --plot '%s'",
-                         scene_file("gait-sweep.scene"), t, png),
+                         tu_scene("gait-sweep.scene"), t, png),
                      0);
     e = tu_read_file(errp, NULL);
     assert_non_null(e);
@@ -316,7 +290,7 @@ static void t_gait_adaptation(void **s) {
         char dir[4096], cmd[20000];
         snprintf(dir, sizeof dir, "%s", tu_tmppath(k ? "gait_run40" : "gait_run1"));
         snprintf(cmd, sizeof cmd, "'%s' run '%s' --ratio %g --seconds 0.2 -q -o '%s' && grep -o '\"alpha_t_Ns_m2\": *[0-9.e+-]*' '%s/summary.json'",
-                 cli(), scene_file("gait-sweep.scene"), want[k][0], dir, dir);
+                 tu_cli(), tu_scene("gait-sweep.scene"), want[k][0], dir, dir);
         char *out = NULL;
         assert_int_equal(tu_run(cmd, &out), 0);
         assert_non_null(out);

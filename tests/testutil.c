@@ -194,3 +194,28 @@ void tu_csv_free(tu_csv *c) {
     free(c->v);
     memset(c, 0, sizeof *c);
 }
+
+const char *tu_cli(void) {
+    const char *c = getenv("WC_CLI");
+    return c && *c ? c : "wormcrawl";
+}
+
+const char *tu_scene(const char *name) {
+    static char buf[4096];
+    const char *fx = getenv("WC_FIXTURES");
+    snprintf(buf, sizeof buf, "%s/../../scenes/%s", fx ? fx : "tests/fixtures", name);
+    return buf;
+}
+
+int tu_cli_run(const char *errpath, const char *fmt, ...) {
+    char args[16384], cmd[20000];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    snprintf(cmd, sizeof cmd, "'%s' %s >/dev/null 2>'%s'", tu_cli(), args, errpath ? errpath : "/dev/null");
+    char *out = NULL;
+    int rc = tu_run(cmd, &out);
+    free(out);
+    return rc;
+}

@@ -29,6 +29,13 @@ int tu_write_file(const char *path, const void *data, size_t n);
 char *tu_read_file(const char *path, size_t *n);
 /* Run a shell command, capture stdout into a malloc'd buffer; returns exit status (or -1). */
 int tu_run(const char *cmd, char **out);
+/* The wormcrawl executable under test ($WC_CLI, else "wormcrawl" from PATH). */
+const char *tu_cli(void);
+/* Path of scenes/NAME in the source tree (found from WC_FIXTURES). Static buffer. */
+const char *tu_scene(const char *name);
+/* Run `wormcrawl ARGS` (ARGS from fmt, shell-quoted by the caller) with stdout discarded and
+ * stderr written to errpath (NULL: discarded); returns the exit status. */
+int tu_cli_run(const char *errpath, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Relative difference |a-b|/max(|a|,|b|,tiny). */
 double tu_reldiff(double a, double b);
 
