@@ -21,6 +21,12 @@
  * xy_units "pixels") are read as they are: units_t = "frames" / units_x = "pixels" and
  * metadata "time_calibrated" / "xy_calibrated" false. Stage motion of Worm Tracker 2 skeletons
  * files is not added (featuresN files of WT2 videos already carry it).
+ * The strain comes from /experiment_info (a JSON string Tierpsy copies from the experiment's
+ * metadata; ignored when absent or damaged).
+ * Damage HDF5 itself does not catch is refused before it reaches H5Dread: extents that promise
+ * far more data than the file stores (a damaged dataspace made a 15 kB file ask for 50 GB) and
+ * number types that are not standard IEEE / integer layouts (a damaged float description
+ * overflows a stack buffer inside HDF5's converter). Found by flipping bytes of test files.
  * HDF5's automatic error printing is switched off during a read and restored afterwards.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -29,6 +35,7 @@
 
 #include <errno.h>
 #include <hdf5.h>
+#include <yajl/yajl_tree.h>
 
 #define TD "/trajectories_data"
 
@@ -127,12 +134,26 @@ static int attr_str(tctx *c, const char *name, char *out, size_t n) {
 
 /* Read numeric field name of the compound table into out[nrows] as doubles.
  * Returns 1 read, 0 absent, negative = error written. */
+/* 1 when t is one of HDF5's standard number types (IEEE floats, 8-64-bit integers, either byte
+ * order). Anything else in a tracker's file is a damaged type description, which HDF5's
+ * converters trust (a damaged float layout overflows a buffer inside H5T__bit_get_d). */
+static int std_number_type(hid_t t) {
+    const hid_t std[] = {H5T_IEEE_F32LE, H5T_IEEE_F32BE, H5T_IEEE_F64LE, H5T_IEEE_F64BE, H5T_STD_I8LE,
+                         H5T_STD_I8BE,   H5T_STD_U8LE,   H5T_STD_U8BE,   H5T_STD_I16LE, H5T_STD_I16BE,
+                         H5T_STD_U16LE,  H5T_STD_U16BE,  H5T_STD_I32LE,  H5T_STD_I32BE, H5T_STD_U32LE,
+                         H5T_STD_U32BE,  H5T_STD_I64LE,  H5T_STD_I64BE,  H5T_STD_U64LE, H5T_STD_U64BE};
+    for (size_t i = 0; i < sizeof std / sizeof std[0]; i++)
+        if (H5Tequal(t, std[i]) > 0) return 1;
+    return 0;
+}
+
 static int read_field(tctx *c, hid_t dset, hid_t ftype, const char *name, double *out) {
     int idx = H5Tget_member_index(ftype, name);
     if (idx < 0) return 0;
     hid_t mt = H5Tget_member_type(ftype, (unsigned)idx);
     H5T_class_t cls = H5Tget_class(mt);
     size_t msize = H5Tget_size(mt), off = H5Tget_member_offset(ftype, (unsigned)idx), tsize = H5Tget_size(ftype);
+    int stdt = std_number_type(mt);
     H5Tclose(mt);
     /* HDF5 trusts the stored layout when converting; a damaged one must not reach H5Dread */
     if (msize == 0 || tsize == 0 || off > tsize || msize > tsize - off)
@@ -140,6 +161,9 @@ static int read_field(tctx *c, hid_t dset, hid_t ftype, const char *name, double
     if (cls != H5T_INTEGER && cls != H5T_FLOAT)
         return rd_fail(IO_EFORMAT, c->err, c->errlen, "%s: " TD ".%s: expected numbers, found %s", c->path, name,
                        cls == H5T_STRING ? "strings" : "a non-numeric type");
+    if (!stdt)
+        return rd_fail(IO_EFORMAT, c->err, c->errlen, "%s: " TD ".%s: not a standard number type (damaged type description)",
+                       c->path, name);
     hid_t mem = H5Tcreate(H5T_COMPOUND, sizeof(double));
     herr_t e = -1;
     if (mem >= 0 && H5Tinsert(mem, name, 0, H5T_NATIVE_DOUBLE) >= 0)
@@ -149,6 +173,75 @@ static int read_field(tctx *c, hid_t dset, hid_t ftype, const char *name, double
         return rd_fail(IO_EFORMAT, c->err, c->errlen, "%s: " TD ".%s: cannot be read (corrupt or truncated file)",
                        c->path, name);
     return 1;
+}
+
+/* A dataset whose extent promises far more data than the file stores is damaged (or a sparse
+ * array of fill values, which no tracker writes): reading it would fill gigabytes with nothing.
+ * deflate cannot compress by more than ~1032:1, so allow 1100x the stored bytes plus one chunk. */
+static int check_extent(tctx *c, hid_t dset, const char *name, hsize_t nelem, size_t elsize) {
+    hsize_t stored = H5Dget_storage_size(dset);
+    double need = (double)nelem * (double)elsize, chunk = 0;
+    hid_t pl = H5Dget_create_plist(dset);
+    if (pl >= 0) {
+        if (H5Pget_layout(pl) == H5D_CHUNKED) {
+            hsize_t cd[8];
+            int nd = H5Pget_chunk(pl, 8, cd);
+            chunk = (double)elsize;
+            for (int i = 0; i < nd; i++) chunk *= (double)cd[i];
+        }
+        H5Pclose(pl);
+    }
+    if (need > 1100.0 * (double)stored + chunk)
+        return rd_fail(IO_EFORMAT, c->err, c->errlen,
+                       "%s: %s: claims %.0f bytes of data but the file stores %llu (damaged dataset)", c->path, name,
+                       need, (unsigned long long)stored);
+    return 0;
+}
+
+/* Tierpsy's /experiment_info: a scalar string dataset holding a JSON object (strain, sex,
+ * stage, ...). Copies its "strain" into strain[n] when present; anything missing, damaged or
+ * over 1 MB is ignored (the recording itself does not depend on it). */
+static void read_experiment_info(hid_t fid, char *strain, size_t n) {
+    if (H5Lexists(fid, "/experiment_info", H5P_DEFAULT) <= 0) return;
+    hid_t d = H5Dopen2(fid, "/experiment_info", H5P_DEFAULT);
+    if (d < 0) return;
+    hid_t t = H5Dget_type(d), sp = H5Dget_space(d);
+    char *text = NULL;
+    if (t >= 0 && sp >= 0 && H5Tget_class(t) == H5T_STRING && H5Sget_simple_extent_npoints(sp) == 1) {
+        if (H5Tis_variable_str(t) > 0) {
+            hid_t mt = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mt, H5T_VARIABLE);
+            char *v = NULL;
+            if (H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v) >= 0 && v) {
+                if (strlen(v) < (1u << 20)) text = strdup(v);
+                H5free_memory(v);
+            }
+            H5Tclose(mt);
+        } else {
+            size_t sz = H5Tget_size(t);
+            if (sz > 0 && sz < (1u << 20) && (double)H5Dget_storage_size(d) * 1100.0 + 4096 >= (double)sz) {
+                hid_t mt = H5Tcopy(H5T_C_S1);
+                H5Tset_size(mt, sz + 1);
+                H5Tset_strpad(mt, H5T_STR_NULLTERM);
+                text = calloc(1, sz + 1);
+                if (text && H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, text) < 0) {
+                    free(text);
+                    text = NULL;
+                }
+                H5Tclose(mt);
+            }
+        }
+    }
+    if (sp >= 0) H5Sclose(sp);
+    if (t >= 0) H5Tclose(t);
+    H5Dclose(d);
+    if (!text) return;
+    yajl_val root = yajl_tree_parse(text, NULL, 0);
+    const char *key[] = {"strain", NULL};
+    yajl_val v = root ? yajl_tree_get(root, key, yajl_t_string) : NULL;
+    if (v && YAJL_GET_STRING(v)) snprintf(strain, n, "%s", YAJL_GET_STRING(v));
+    yajl_tree_free(root);
+    free(text);
 }
 
 typedef struct {
@@ -245,6 +338,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
         rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ": too many rows", path);
         goto done;
     }
+    if ((rc = check_extent(&c, td, TD, nr_h, H5Tget_size(tdtype))) != 0) goto done;
     int nr = (int)nr_h;
     wi = malloc((size_t)nr * sizeof *wi);
     tsr = malloc((size_t)nr * sizeof *tsr);
@@ -415,6 +509,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
     skspace = H5Dget_space(sk);
     hid_t sktype = H5Dget_type(sk);
     H5T_class_t skcls = H5Tget_class(sktype);
+    int skstd = std_number_type(sktype);
     H5Tclose(sktype);
     int rank = H5Sget_simple_extent_ndims(skspace);
     hsize_t dims[3] = {0, 0, 0};
@@ -433,6 +528,17 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
         rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: expected numbers, found %s", path, skpath,
                      skcls == H5T_STRING ? "strings" : "a non-numeric type");
         goto done;
+    }
+    if (!skstd) {
+        rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: not a standard number type (damaged type description)", path,
+                     skpath);
+        goto done;
+    }
+    {
+        hid_t st = H5Dget_type(sk);
+        size_t es = H5Tget_size(st);
+        H5Tclose(st);
+        if ((rc = check_extent(&c, sk, skpath, dims[0] * dims[1] * dims[2], es)) != 0) goto done;
     }
     if (dims[1] < 2) {
         rc = rd_fail(IO_EVALUE, err, errlen, "%s: %s: %llu points per skeleton: a skeleton needs at least 2", path,
@@ -523,6 +629,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
     snprintf(rec->units_x, sizeof rec->units_x, "%s", featuresN ? (xy_cal ? "micrometers" : "pixels") : "pixels");
     snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);
 
+    read_experiment_info(c.fid, rec->strain, sizeof rec->strain);
     rd_buf_puts(&meta, "{\"software\":\"Tierpsy Tracker\",\"worm_index\":");
     rd_buf_json_num(&meta, (double)want);
     rd_buf_puts(&meta, ",\"time_calibrated\":");
@@ -542,6 +649,10 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
         rd_buf_json_str(&meta, ventral);
     }
     if (!isnan(is_wt2)) rd_buf_puts(&meta, is_wt2 != 0 ? ",\"is_WT2\":true" : ",\"is_WT2\":false");
+    if (rec->strain[0]) {
+        rd_buf_puts(&meta, ",\"strain\":");
+        rd_buf_json_str(&meta, rec->strain);
+    }
     rd_buf_puts(&meta, "}");
     if (meta.oom) {
         rc = rd_fail(IO_ENOMEM, err, errlen, "%s: metadata: out of memory", path);

@@ -47,11 +47,16 @@ static float sky(int s, int p) { return (float)(200.0 - s + 0.5 * p); }
 
 typedef struct {
     int featuresN;
+    const char *expinfo; /* /experiment_info JSON text, or NULL */
+    int expinfo_vlen;    /* 1: stored as a variable-length string (else fixed length, as h5py) */
     int npts;        /* 0 = 49 */
     double fps, mpp; /* NaN = attribute absent */
     const char *xy_units, *time_units; /* NULL = absent */
     int no_td, td_plain, no_ts, sid_string, no_sid, skel_2d, skel_last3, sid_oob, fps_string;
     int inf_skel, zero_rows, single_worm, no_skel;
+    int sparse_skel; /* skeletons claim 1e8 rows, only the real ones written (a damaged extent) */
+    int odd_float;   /* skeletons stored as a non-standard float layout (a damaged type) */
+    int odd_int;     /* frame_number stored as a non-standard integer layout (a damaged type) */
 } tp_spec;
 
 static void attr_double(hid_t obj, const char *name, double v) {
@@ -125,9 +130,14 @@ static void write_tierpsy(const char *path, const tp_spec *sp) {
             if (!sp->no_ts) H5Tinsert(t, "timestamp_raw", HOFFSET(trow_t, timestamp_raw), H5T_NATIVE_INT32);
             H5Tinsert(t, "timestamp_time", HOFFSET(trow_t, timestamp_time), H5T_NATIVE_FLOAT);
             H5Tinsert(t, "worm_index_joined", HOFFSET(trow_t, worm_index_joined), H5T_NATIVE_INT32);
+            hid_t odd = H5Tcopy(H5T_STD_I32LE);
+            if (sp->odd_int) { /* 20 significant bits from bit 4 */
+                assert_true(H5Tset_precision(odd, 20) >= 0);
+                assert_true(H5Tset_offset(odd, 4) >= 0);
+            }
             H5Tinsert(t, "coord_x", HOFFSET(trow_t, coord_x), H5T_NATIVE_FLOAT);
             H5Tinsert(t, "coord_y", HOFFSET(trow_t, coord_y), H5T_NATIVE_FLOAT);
-            H5Tinsert(t, "frame_number", HOFFSET(trow_t, frame_number), H5T_NATIVE_INT32);
+            assert_true(H5Tinsert(t, "frame_number", HOFFSET(trow_t, frame_number), sp->odd_int ? odd : H5T_NATIVE_INT32) >= 0);
             hid_t st = H5Tcopy(H5T_C_S1);
             H5Tset_size(st, 8);
             if (sp->sid_string) H5Tinsert(t, "skeleton_id", HOFFSET(trow_t, sid_str), st);
@@ -145,6 +155,7 @@ static void write_tierpsy(const char *path, const tp_spec *sp) {
             if (nrows) assert_true(H5Dwrite(dset, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows) >= 0);
             H5Sclose(s);
             H5Tclose(st);
+            H5Tclose(odd);
             H5Tclose(t);
         }
         if (!isnan(sp->fps)) {
@@ -177,6 +188,8 @@ static void write_tierpsy(const char *path, const tp_spec *sp) {
         int rank = sp->skel_2d ? 2 : 3;
         if (sp->skel_2d) d3[1] = (hsize_t)npts * 2;
         hsize_t maxd[3] = {H5S_UNLIMITED, d3[1], d3[2]}, ch[3] = {4, d3[1], d3[2]};
+        hsize_t nwrite = d3[0];
+        if (sp->sparse_skel) d3[0] = 100000000; /* 39 GB promised, 1.4 kB written */
         hid_t s = H5Screate_simple(rank, d3, maxd);
         hid_t dcpl = tierpsy_dcpl(rank, ch);
         hid_t g = -1;
@@ -185,14 +198,38 @@ static void write_tierpsy(const char *path, const tp_spec *sp) {
             g = H5Gcreate2(f, "/coordinates", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
             name = "/coordinates/skeletons";
         }
-        hid_t ds = H5Dcreate2(f, name, H5T_IEEE_F32LE, s, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+        hid_t ft = H5Tcopy(H5T_IEEE_F32LE);
+        if (sp->odd_float) { /* 32 bits: 1 sign, 11 exponent, 20 mantissa bits */
+            assert_true(H5Tset_fields(ft, 31, 20, 11, 0, 20) >= 0);
+            assert_true(H5Tset_ebias(ft, 1023) >= 0);
+        }
+        hid_t ds = H5Dcreate2(f, name, ft, s, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+        H5Tclose(ft);
         H5Pclose(dcpl);
         assert_true(ds >= 0);
-        assert_true(H5Dwrite(ds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, sk) >= 0);
+        {
+            hsize_t start[3] = {0, 0, 0}, cnt[3] = {nwrite, d3[1], d3[2]};
+            hid_t ms = H5Screate_simple(rank, cnt, NULL);
+            H5Sselect_hyperslab(s, H5S_SELECT_SET, start, NULL, cnt, NULL);
+            assert_true(H5Dwrite(ds, H5T_NATIVE_FLOAT, ms, s, H5P_DEFAULT, sk) >= 0);
+            H5Sclose(ms);
+        }
         H5Dclose(ds);
         H5Sclose(s);
         if (g >= 0) H5Gclose(g);
         free(sk);
+    }
+    if (sp->expinfo) {
+        hid_t es = H5Screate(H5S_SCALAR), et = H5Tcopy(H5T_C_S1);
+        if (sp->expinfo_vlen) H5Tset_size(et, H5T_VARIABLE);
+        else H5Tset_size(et, strlen(sp->expinfo));
+        hid_t ed = H5Dcreate2(f, "/experiment_info", et, es, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        assert_true(ed >= 0);
+        if (sp->expinfo_vlen) assert_true(H5Dwrite(ed, et, H5S_ALL, H5S_ALL, H5P_DEFAULT, &sp->expinfo) >= 0);
+        else assert_true(H5Dwrite(ed, et, H5S_ALL, H5S_ALL, H5P_DEFAULT, sp->expinfo) >= 0);
+        H5Dclose(ed);
+        H5Tclose(et);
+        H5Sclose(es);
     }
     H5Fclose(f);
 }
@@ -302,6 +339,46 @@ static void t_featuresN(void **s) {
     remove(p);
 }
 
+/* The strain comes from Tierpsy's /experiment_info JSON (fixed- or variable-length string, as
+ * h5py writes either); a damaged one is ignored, the recording still reads. */
+static void t_experiment_info(void **s) {
+    (void)s;
+    const char *p = tu_tmppath("expinfo_featuresN.hdf5");
+    const struct {
+        const char *json;
+        int vlen;
+        const char *strain;
+    } cases[] = {
+        {"{\"strain\": \"CB4856\", \"sex\": \"hermaphrodite\", \"stage\": \"adult\"}", 0, "CB4856"},
+        {"{\"base_name\": \"x\", \"strain\": \"unc-1(e580)\"}", 1, "unc-1(e580)"},
+        {"{\"strain\": ", 0, ""},        /* truncated JSON: ignored */
+        {"{\"genotype\": \"wt\"}", 0, ""}, /* no strain */
+        {"{\"strain\": 7}", 1, ""},      /* not a string */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        tp_spec sp = good_spec(1);
+        sp.expinfo = cases[i].json;
+        sp.expinfo_vlen = cases[i].vlen;
+        write_tierpsy(p, &sp);
+        io_recording r;
+        char err[512] = "";
+        assert_int_equal(read_worm(p, "1", &r, err, sizeof err), IO_OK);
+        print_message("experiment_info %s -> strain '%s'\n", cases[i].json, r.strain);
+        assert_string_equal(r.strain, cases[i].strain);
+        check_worm1(&r, 1.0);
+        char ebuf[256];
+        yajl_val tree = yajl_tree_parse(r.metadata_json, ebuf, sizeof ebuf);
+        if (!tree) fail_msg("metadata is not JSON: %s", ebuf);
+        const char *pth[] = {"strain", NULL};
+        yajl_val v = yajl_tree_get(tree, pth, yajl_t_string);
+        if (cases[i].strain[0]) assert_string_equal(YAJL_GET_STRING(v), cases[i].strain);
+        else assert_null(v);
+        yajl_tree_free(tree);
+        io_recording_free(&r);
+    }
+    remove(p);
+}
+
 static void t_skeletons_file(void **s) {
     (void)s;
     const char *p = tu_tmppath("a_skeletons.hdf5");
@@ -390,6 +467,9 @@ static void t_malformed(void **s) {
         {1, 13, 0, IO_EFORMAT, "/coordinates/skeletons: missing, and no /skeleton"},
         {0, 14, NAN, IO_EVALUE, "@microns_per_pixel: nan"},
         {0, 14, -1, IO_EVALUE, "@microns_per_pixel: -1"},
+        {1, 15, 0, IO_EFORMAT, "/coordinates/skeletons: claims 39200000000 bytes of data but the file stores"},
+        {1, 16, 0, IO_EFORMAT, "/coordinates/skeletons: not a standard number type"},
+        {1, 17, 0, IO_EFORMAT, "/trajectories_data.frame_number: not a standard number type"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         tp_spec sp = good_spec(cases[i].featuresN);
@@ -408,6 +488,9 @@ static void t_malformed(void **s) {
         case 12: sp.npts = 1; break;
         case 13: sp.no_skel = 1; break;
         case 14: sp.mpp = cases[i].value; sp.xy_units = "micrometers"; break;
+        case 15: sp.sparse_skel = 1; break;
+        case 16: sp.odd_float = 1; break;
+        case 17: sp.odd_int = 1; break;
         }
         if (cases[i].field == 14 && isnan(cases[i].value)) {
             /* NaN microns_per_pixel must be written explicitly (NaN means "absent" in tp_spec) */
@@ -450,6 +533,7 @@ static void t_malformed(void **s) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_featuresN),
+        cmocka_unit_test(t_experiment_info),
         cmocka_unit_test(t_skeletons_file),
         cmocka_unit_test(t_malformed),
     };
