@@ -6,7 +6,10 @@
  *   Phi(U) = ds * sum_p [ beta_t |vt|^(gt+1)/(gt+1) + beta_n |vn|^(gn+1)/(gn+1) ],
  * so the solution is unique; Newton's method with the analytic Jacobian (symmetric positive
  * definite) and a backtracking line search on Phi converges from any start. Frames are
- * warm-started from the previous frame's answer. */
+ * warm-started from the previous frame's answer. For small gamma (phi << 1 in the paper's
+ * family) the minimum can pin a point's velocity at zero, where the force |u|^gamma is too steep
+ * for the residual test; a frame then counts as converged when no coordinate move of 1e-9 |U|
+ * lowers Phi (stationary()). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -86,6 +89,23 @@ static void residual(const frame_geom *G, const coeffs *c, const double *U, doub
     if (scale) *scale = ds * sc;
 }
 
+/* 1 when no move of h (relative to |U|) along a coordinate lowers the potential: U is then the
+ * minimiser to about h. Needed for gamma << 1, where the minimum puts a point's velocity at
+ * zero, the force |u|^gamma there is steep (|1e-13|^0.08 ~ 0.1) and the force residual cannot
+ * be made small in double precision although U is settled: a compass search from such
+ * solutions moves U by 1e-13...4e-11 and lowers the potential by ~1e-15 relative. */
+static int stationary(const frame_geom *G, const coeffs *c, const double *U, double rel) {
+    double f0 = potential(G, c, U);
+    double h = rel * (fabs(U[0]) + fabs(U[1]) + fabs(U[2]) + 1e-300);
+    for (int d = 0; d < 3; d++)
+        for (int sg = -1; sg <= 1; sg += 2) {
+            double Y[3] = {U[0], U[1], U[2]};
+            Y[d] += sg * h;
+            if (potential(G, c, Y) < f0) return 0;
+        }
+    return 1;
+}
+
 /* Solve J x = r for symmetric J (cofactors). Returns 0 if singular. */
 static int solve3(const double *J, const double *r, double *x) {
     double det = rftk_solve3sym(J[0], J[1], J[2], J[4], J[5], J[8], r, x);
@@ -111,7 +131,7 @@ static int solve_frame(const frame_geom *G, const coeffs *c, int max_iter, doubl
         /* a point whose velocity sits at zero makes the residual converge slowly (the potential
          * has infinite curvature there) while U itself is settled: accept a rounding-level
          * Newton step as long as the residual is small */
-        if (fmx <= tol * sc || (sn <= 1e-10 * un && fmx <= 1e-3 * sc)) {
+        if (fmx <= tol * sc || (sn <= 1e-10 * un && (fmx <= 1e-3 * sc || stationary(G, c, U, 1e-9)))) {
             /* converged: one more full Newton step squares the remaining error, if it helps */
             for (int q = 0; q < 3; q++) Un[q] = U[q] + step[q];
             double Fn[3], sn2;
@@ -134,8 +154,14 @@ static int solve_frame(const frame_geom *G, const coeffs *c, int max_iter, doubl
         }
         /* no representable decrease of the potential, or a step that rounds to nothing: at the
          * minimum to machine precision */
-        if (!accepted || (Un[0] == U[0] && Un[1] == U[1] && Un[2] == U[2])) return fmx <= 1e-6 * sc;
+        if (!accepted || (Un[0] == U[0] && Un[1] == U[1] && Un[2] == U[2]))
+            return fmx <= 1e-6 * sc || stationary(G, c, U, 1e-9);
+        /* a descent that only creeps, the line search cutting Newton's step by 1000 or more (a
+         * point pinned at zero velocity: the quadratic model is wrong there): settled once no
+         * nearby point is lower. Smooth cases take full steps near the end and never get here. */
+        double mv = alpha * sn;
         memcpy(U, Un, sizeof Un);
+        if (alpha < 1e-3 && mv <= 1e-10 * un && stationary(G, c, U, 1e-9)) return 1;
     }
     residual(G, c, U, F, NULL, &scale);
     double fmx = fmax(fabs(F[0]), fmax(fabs(F[1]), fabs(F[2])));

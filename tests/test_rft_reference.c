@@ -358,6 +358,17 @@ static void t_phi_fit_matches(void **state) {
     assert_true(res.error <= obj_ref * (1 + 1e-3));     /* and by the reference's value */
     assert_true(ours_at_ref <= res.error * (1 + 1e-3)); /* the reference's phi is in the same valley */
     assert_true(res.value > 0.2 && res.value < 0.7 && phi_ref > 0.2 && phi_ref < 0.7);
+    /* in the flat valley every frame still settles: where the force residual cannot reach tol
+     * (a point pinned at zero velocity) the solver certifies that no nearby U is lower (before
+     * that check, 18 frames at phi = 0.3 and 2 at 0.5 were reported as not converged) */
+    const double valley[2] = {0.3, 0.5};
+    for (int v = 0; v < 2; v++) {
+        rft_power_def qv = rft_power_apply_phi(base, valley[v]);
+        int nfail = -1;
+        assert_int_equal(rft_power_solve(&d->kin, &qv, rbm, &nfail, NULL), RFT_OK);
+        print_message("phi = %g: %d of %d frames not converged\n", valley[v], nfail, n);
+        assert_int_equal(nfail, 0);
+    }
     free(rbm);
 }
 
