@@ -4,6 +4,7 @@
  * file name and the right line; --set assignments apply and fail the same way; the INI writer
  * produces a file that reads back to the same scene. */
 #define _DEFAULT_SOURCE
+#include <glob.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,17 +25,27 @@ static int load_text(const char *name, const char *text, scene *sc, char *err, s
     return scene_load(path, sc, err, n);
 }
 
+/* Every scene file in scenes/ loads and builds (a new scene is covered without editing this list). */
 static void t_shipped_scenes_load_and_build(void **state) {
     (void)state;
-    const char *names[] = {"forward.scene", "reversal.scene", "omega.scene", "swim.scene", "escape.scene", "replay-omega.scene"};
-    for (int i = 0; i < 6; i++) {
+    char pat[4200];
+    snprintf(pat, sizeof pat, "%s*.scene", tu_scene(""));
+    glob_t g;
+    assert_int_equal(glob(pat, 0, NULL, &g), 0);
+    print_message("%zu scene files in scenes/\n", g.gl_pathc);
+    assert_true(g.gl_pathc >= 8);
+    for (size_t i = 0; i < g.gl_pathc; i++) {
+        const char *base = strrchr(g.gl_pathv[i], '/');
+        char name[256];
+        snprintf(name, sizeof name, "%s", base ? base + 1 : g.gl_pathv[i]);
+        const char *names[1] = {name};
         scene sc;
         char err[2048];
         scene_default(&sc);
-        int rc = scene_load(tu_scene(names[i]), &sc, err, sizeof err);
+        int rc = scene_load(g.gl_pathv[i], &sc, err, sizeof err);
         if (rc) print_message("%s\n", err);
         assert_int_equal(rc, SCENE_OK);
-        if (strstr(names[i], "replay")) {
+        if (strstr(names[0], "replay")) {
             const char *k = tu_shared("kymograms/omega_turn.npy");
             if (!k) {
                 print_message("SKIP (build only): shared data 'kymograms/omega_turn.npy' is absent\n");
@@ -46,10 +57,11 @@ static void t_shipped_scenes_load_and_build(void **state) {
         }
         sim_model *m = NULL;
         rc = scene_build(&sc, &m, err, sizeof err);
-        if (rc) print_message("%s: %s\n", names[i], err);
+        if (rc) print_message("%s: %s\n", names[0], err);
         assert_int_equal(rc, SCENE_OK);
         sim_model_free(m);
     }
+    globfree(&g);
 }
 
 static void t_values_and_units(void **state) {
