@@ -165,7 +165,7 @@ static int solve_frame(const frame_geom *G, const coeffs *c, int max_iter, doubl
     }
     residual(G, c, U, F, NULL, &scale);
     double fmx = fmax(fabs(F[0]), fmax(fabs(F[1]), fabs(F[2])));
-    return fmx <= tol * (scale > 0 ? scale : 1.0);
+    return fmx <= tol * (scale > 0 ? scale : 1.0) || stationary(G, c, U, 1e-9);
 }
 
 int rft_power_solve(const rft_kin *k, const rft_power_def *p, double *rbm, int *nfail, int *fail_idx) {
