@@ -9,7 +9,9 @@
  * warm-started from the previous frame's answer. For small gamma (phi << 1 in the paper's
  * family) the minimum can pin a point's velocity at zero, where the force |u|^gamma is too steep
  * for the residual test; a frame then counts as converged when no coordinate move of 1e-9 |U|
- * lowers Phi (stationary()). */
+ * lowers Phi (stationary()). Where Newton stalls altogether (nearly Coulomb drag, phi ~ 0.1), a
+ * compass search on Phi finishes the descent (CB4853 at phi = 0.1: 169 frames unsettled without
+ * it, 6-9 with it). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -62,8 +64,12 @@ static void residual(const frame_geom *G, const coeffs *c, const double *U, doub
         /* slopes beta g |u|^(g-1) are infinite at u = 0 for g < 1: evaluate them at |u| >= ufloor
          * (this shapes only the Newton direction; the line search on the potential and the
          * residual test use the exact forces) */
-        double dft = c->gt == 1.0 ? c->bt : c->bt * c->gt * pow(fmax(at, c->ufloor), c->gt - 1.0);
-        double dfn = c->gn == 1.0 ? c->bn : c->bn * c->gn * pow(fmax(an, c->ufloor), c->gn - 1.0);
+        double dft = c->gt == 1.0 ? c->bt
+                     : at >= c->ufloor ? c->gt * fabs(ft) / at /* = beta g |u|^(g-1), no second pow */
+                                       : c->bt * c->gt * pow(c->ufloor, c->gt - 1.0);
+        double dfn = c->gn == 1.0 ? c->bn
+                     : an >= c->ufloor ? c->gn * fabs(fn) / an
+                                       : c->bn * c->gn * pow(c->ufloor, c->gn - 1.0);
         if (!isfinite(dft)) dft = 1e300;
         if (!isfinite(dfn)) dfn = 1e300;
         f0 += ft * tx + fn * nx;
@@ -104,6 +110,32 @@ static int stationary(const frame_geom *G, const coeffs *c, const double *U, dou
             if (potential(G, c, Y) < f0) return 0;
         }
     return 1;
+}
+
+/* Compass search on the potential from U (in place): the fallback when Newton stalls (nearly
+ * Coulomb drag, gamma ~ 0.1, where the quadratic model is poor). Descends for any C1 convex
+ * potential; stops when steps of 1e-12 |U| no longer lower it, or after max_eval potentials. */
+static void compass(const frame_geom *G, const coeffs *c, double *U, int max_eval) {
+    double f0 = potential(G, c, U);
+    double n1 = fabs(U[0]) + fabs(U[1]) + fabs(U[2]) + 1e-300;
+    double h = 1e-3 * n1;
+    int ev = 0;
+    while (h > 1e-12 * n1 && ev < max_eval) {
+        int better = 0;
+        for (int d = 0; d < 3; d++)
+            for (int sg = -1; sg <= 1; sg += 2) {
+                double Y[3] = {U[0], U[1], U[2]};
+                Y[d] += sg * h;
+                double f1 = potential(G, c, Y);
+                ev++;
+                if (f1 < f0) {
+                    f0 = f1;
+                    memcpy(U, Y, sizeof Y);
+                    better = 1;
+                }
+            }
+        if (!better) h *= 0.5;
+    }
 }
 
 /* Solve J x = r for symmetric J (cofactors). Returns 0 if singular. */
@@ -210,6 +242,15 @@ int rft_power_solve(const rft_kin *k, const rft_power_def *p, double *rbm, int *
             if (solve_frame(&G, &c, 4 * p->max_iter, p->tol, U0)) {
                 memcpy(Ui, U0, sizeof U0);
                 ok = 1;
+            } else {
+                /* both stalled: descend by compass search from the lower of the two */
+                if (isfinite(U0[0]) && isfinite(U0[1]) && isfinite(U0[2]) &&
+                    !(potential(&G, &c, Ui) <= potential(&G, &c, U0)))
+                    memcpy(Ui, U0, sizeof U0);
+                if (isfinite(Ui[0]) && isfinite(Ui[1]) && isfinite(Ui[2])) {
+                    compass(&G, &c, Ui, 3000);
+                    ok = stationary(&G, &c, Ui, 1e-9);
+                }
             }
         }
         if (!ok) {
