@@ -250,12 +250,7 @@ static void t_fit_plot(void **s) {
     assert_int_equal(tu_csv_load(t, &c), 0);
     assert_int_equal(c.nrows, NREC + 1);
     tu_csv_free(&c);
-    size_t n = 0;
-    char *b = tu_read_file(png, &n);
-    assert_non_null(b);
-    assert_true(n > 1000);
-    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
-    free(b);
+    assert_true(tu_png_width(png) > 0);
     unlink(t);
     unlink(png);
     char j[4200];

@@ -213,19 +213,9 @@ static void t_plot(void **s) {
     assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 2,20,200 --seconds 2 -o '%s' --plot '%s'",
                          tu_scene("drag-sweep.scene"), t, png),
                      0);
-    size_t n = 0;
-    char *b = tu_read_file(png, &n);
-    assert_non_null(b);
-    assert_true(n > 1000);
-    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
-    free(b);
+    assert_int_equal(tu_png_width(png), 800); /* two panels */
     unlink(t);
     unlink(png);
-}
-
-static unsigned png_width(const char *b) {
-    const unsigned char *u = (const unsigned char *)b + 16; /* IHDR width, big-endian */
-    return (unsigned)u[0] << 24 | (unsigned)u[1] << 16 | (unsigned)u[2] << 8 | u[3];
 }
 
 /* With proprioception the gait is a result of the simulation: along the buffer -> agar drag
@@ -260,13 +250,7 @@ static void t_gait_adaptation(void **s) {
     assert_true(fabs(f[0] - 1.76) < 0.1 * 1.76);
     assert_true(fabs(lam[0] - 1.52) < 0.15 * 1.52);
     tu_csv_free(&c);
-    size_t n = 0;
-    char *b = tu_read_file(png, &n);
-    assert_non_null(b);
-    assert_true(n > 1000);
-    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
-    assert_int_equal(png_width(b), 1500); /* four panels */
-    free(b);
+    assert_int_equal(tu_png_width(png), 1500); /* four panels */
     char *e = tu_read_file(errp, NULL);
     assert_non_null(e);
     assert_null(strstr(e, "Fang-Yen"));
@@ -280,10 +264,7 @@ static void t_gait_adaptation(void **s) {
     assert_non_null(e);
     assert_non_null(strstr(e, "Fang-Yen"));
     free(e);
-    b = tu_read_file(png, &n);
-    assert_non_null(b);
-    assert_int_equal(png_width(b), 1500);
-    free(b);
+    assert_int_equal(tu_png_width(png), 1500);
     /* the drag path: alpha_t in buffer at K = 1.5, agar's at K = 40 (summary.json) */
     const double want[2][2] = {{1.5, 3.3e-3}, {40, 3.2}};
     for (int k = 0; k < 2; k++) {

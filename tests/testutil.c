@@ -219,3 +219,15 @@ int tu_cli_run(const char *errpath, const char *fmt, ...) {
     free(out);
     return rc;
 }
+
+unsigned tu_png_width(const char *path) {
+    size_t n = 0;
+    char *b = tu_read_file(path, &n);
+    assert_non_null(b);
+    assert_true(n > 1000);
+    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
+    const unsigned char *u = (const unsigned char *)b + 16; /* IHDR width, big-endian */
+    unsigned w = (unsigned)u[0] << 24 | (unsigned)u[1] << 16 | (unsigned)u[2] << 8 | u[3];
+    free(b);
+    return w;
+}

@@ -36,6 +36,8 @@ const char *tu_scene(const char *name);
 /* Run `wormcrawl ARGS` (ARGS from fmt, shell-quoted by the caller) with stdout discarded and
  * stderr written to errpath (NULL: discarded); returns the exit status. */
 int tu_cli_run(const char *errpath, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Width of the PNG file at path (fails the test unless it is a PNG of more than 1000 bytes). */
+unsigned tu_png_width(const char *path);
 /* Relative difference |a-b|/max(|a|,|b|,tiny). */
 double tu_reldiff(double a, double b);
 
