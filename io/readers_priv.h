@@ -76,6 +76,19 @@ static inline int rd_rec_single(io_recording *rec, const char *format, int nfram
     return IO_OK;
 }
 
+/* Give rec nworms empty worms (allocate each with rd_worm_alloc) and set its format tag. */
+static inline int rd_rec_multi(io_recording *rec, const char *format, int nworms) {
+    memset(rec, 0, sizeof *rec);
+    snprintf(rec->format, sizeof rec->format, "%s", format);
+    rec->t_to_s = 1.0;
+    rec->xy_to_um = 1.0;
+    rec->nchunks = 1;
+    rec->worms = calloc((size_t)(nworms > 0 ? nworms : 1), sizeof *rec->worms);
+    if (!rec->worms) return IO_ENOMEM;
+    rec->nworms = nworms;
+    return IO_OK;
+}
+
 /* A frame with any non-finite coordinate holds no usable skeleton: make all of it NaN,
  * so that "x[f*npts] is NaN" is the one test for a missing frame. */
 static inline void rd_blank_partial_frames(io_worm *w) {

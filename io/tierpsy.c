@@ -12,8 +12,9 @@
  * /plate_worms): fps, expected_fps, time_units ("seconds" | "frames"), microns_per_pixel,
  * xy_units ("micrometers" | "pixels"), ventral_side, is_WT2.
  *
- * We return one worm: io_read_def.worm selects a worm_index_joined value; it is required when
- * the file holds more than one (the error lists them). Frames are that worm's table rows sorted
+ * We return every worm (worm_index_joined value) of the file, in increasing index, or only the
+ * one io_read_def.worm names (an unknown one is an error listing them). Frames are a worm's
+ * table rows sorted
  * by timestamp_raw (frame_number when timestamp_raw is absent or has NaN; duplicates keep the
  * first row, as Tierpsy does); t = timestamp / fps. A row without a skeleton (skeleton_id -1,
  * has_skeleton 0, is_good_skel 0, or NaN coordinates) is a NaN frame.
@@ -401,7 +402,8 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
             o += (size_t)snprintf(list + o, sizeof list - o, "%s%lld", i ? ", " : "", uniq[i]);
         if (o >= sizeof list - 24 && nu > 0) snprintf(list + o, sizeof list - o, ", ...");
     }
-    long long want;
+    /* which worms: the one asked for, else every worm in the file */
+    long long want = -1;
     if (def && def->worm) {
         char *end;
         errno = 0;
@@ -414,42 +416,9 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
                          def->worm, list);
             goto done;
         }
-    } else if (nu > 1) {
-        rc = rd_fail(IO_EARG, err, errlen,
-                     "%s: " TD ".worm_index_joined: %d worms (%s): choose one (io_read_def.worm)", path, nu, list);
-        goto done;
-    } else {
-        want = uniq[0];
+        uniq[0] = want;
+        nu = 1;
     }
-
-    /* the worm's rows, in time order */
-    int use_ts = have_ts;
-    int nw = 0;
-    for (int i = 0; i < nr; i++)
-        if ((long long)wi[i] == want && wi[i] >= 0) {
-            if (use_ts && !isfinite(tsr[i])) use_ts = 0;
-            rows[nw].row = i;
-            nw++;
-        }
-    if (!use_ts && !have_fn) {
-        rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".timestamp_raw: not finite, and no frame_number field", path);
-        goto done;
-    }
-    for (int i = 0; i < nw; i++) {
-        double ts = use_ts ? tsr[rows[i].row] : fno[rows[i].row];
-        if (!isfinite(ts)) {
-            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".frame_number: row %d: not a finite number", path,
-                         rows[i].row);
-            goto done;
-        }
-        rows[i].ts = ts;
-    }
-    qsort(rows, (size_t)nw, sizeof *rows, cmp_trow);
-    k = 0;
-    for (int i = 0; i < nw; i++)
-        if (k == 0 || rows[i].ts != rows[k - 1].ts) rows[k++] = rows[i];
-    nw = k;
-    if (def && def->max_frames > 0 && def->max_frames < nw) nw = def->max_frames;
 
     /* units */
     double fps = 1.0, mpp = NAN, v;
@@ -545,84 +514,140 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
                      skpath, (unsigned long long)dims[1]);
         goto done;
     }
-    if (dims[1] > 100000 || (hsize_t)nw * dims[1] > (hsize_t)INT32_MAX) {
+    if (dims[1] > 100000) {
         rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: too large", path, skpath);
         goto done;
     }
     int npts = (int)dims[1];
     long long nsk = (long long)dims[0];
 
-    /* skeleton index of each frame (-1 = none) and the range to read */
-    long long lo = -1, hi = -1;
-    for (int i = 0; i < nw; i++) {
-        int row = rows[i].row;
-        double s = have_sid ? sid[row] : (double)row;
-        if (have_hs && hs[row] == 0) s = -1;
-        if (have_good && good[row] == 0) s = -1;
-        if (!isfinite(s) || s != floor(s) || s < -1 || s >= (double)nsk) {
-            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".skeleton_id: row %d: %g is outside %s (0..%lld, or -1)",
-                         path, row, s, skpath, nsk - 1);
-            goto done;
+    /* all rows of the chosen worms, grouped by worm (in uniq's order), then each worm's in time
+     * order */
+    int nsel = 0;
+    for (int i = 0; i < nr; i++)
+        if (wi[i] >= 0 && (nu > 1 || (long long)wi[i] == uniq[0])) {
+            rows[nsel].row = i;
+            rows[nsel].ts = wi[i]; /* group key for now */
+            nsel++;
         }
-        long long si = (long long)s;
-        if (si >= 0) {
-            if (lo < 0 || si < lo) lo = si;
-            if (si > hi) hi = si;
-        }
-        skidx[i] = si;
-    }
-    if (lo >= 0) {
-        hsize_t cnt = (hsize_t)(hi - lo + 1);
-        if (cnt * dims[1] * 2 > ((hsize_t)1 << 31)) {
-            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: worm %lld spans too many skeletons", path, skpath, want);
-            goto done;
-        }
-        blk = malloc((size_t)cnt * (size_t)npts * 2 * sizeof *blk);
-        if (!blk) {
-            rc = rd_fail(IO_ENOMEM, err, errlen, "%s: %s: out of memory", path, skpath);
-            goto done;
-        }
-        hsize_t start[3] = {(hsize_t)lo, 0, 0}, count[3] = {cnt, dims[1], 2};
-        if (H5Sselect_hyperslab(skspace, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
-            (memspace = H5Screate_simple(3, count, NULL)) < 0 ||
-            H5Dread(sk, H5T_NATIVE_DOUBLE, memspace, skspace, H5P_DEFAULT, blk) < 0) {
-            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: cannot be read (corrupt or truncated file)", path, skpath);
-            goto done;
-        }
-    }
-
-    if ((rc = rd_rec_single(rec, featuresN ? "tierpsy-featuresN" : "tierpsy-skeletons", nw, npts))) {
+    qsort(rows, (size_t)nsel, sizeof *rows, cmp_trow); /* by worm index, then row */
+    if ((rc = rd_rec_multi(rec, featuresN ? "tierpsy-featuresN" : "tierpsy-skeletons", nu))) {
         rc = rd_fail(rc, err, errlen, "%s: out of memory", path);
         goto done;
     }
-    io_worm *w = &rec->worms[0];
-    snprintf(w->id, sizeof w->id, "%lld", want);
-    for (int i = 0; i < nw; i++) {
-        long long si = skidx[i];
-        w->t[i] = rows[i].ts / fps;
-        double *x = w->x + (size_t)i * npts, *y = w->y + (size_t)i * npts;
-        if (si < 0) {
-            for (int p = 0; p < npts; p++) x[p] = y[p] = NAN;
-            continue;
+    int g0 = 0;
+    for (int wk = 0; wk < nu; wk++) {
+        long long wid = uniq[wk];
+        int g1 = g0;
+        while (g1 < nsel && (long long)wi[rows[g1].row] == wid) g1++;
+        trow *wr = rows + g0;
+        int nw = g1 - g0;
+        g0 = g1;
+        /* the worm's rows in time order: timestamp_raw, or frame_number where it has NaN */
+        int use_ts = have_ts;
+        for (int i = 0; i < nw && use_ts; i++)
+            if (!isfinite(tsr[wr[i].row])) use_ts = 0;
+        if (!use_ts && !have_fn) {
+            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".timestamp_raw: worm %lld: not finite, and no frame_number field",
+                         path, wid);
+            goto done;
         }
-        const double *b = blk + (size_t)(si - lo) * npts * 2;
-        for (int p = 0; p < npts; p++) {
-            if (isinf(b[2 * p]) || isinf(b[2 * p + 1])) {
-                rc = rd_fail(IO_EVALUE, err, errlen, "%s: %s: skeleton %lld, point %d: infinite coordinate", path,
-                             skpath, si, p);
+        for (int i = 0; i < nw; i++) {
+            double ts = use_ts ? tsr[wr[i].row] : fno[wr[i].row];
+            if (!isfinite(ts)) {
+                rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".frame_number: row %d: not a finite number", path,
+                             wr[i].row);
                 goto done;
             }
-            x[p] = b[2 * p] * xy_factor;
-            y[p] = b[2 * p + 1] * xy_factor;
+            wr[i].ts = ts;
         }
+        qsort(wr, (size_t)nw, sizeof *wr, cmp_trow);
+        int k2 = 0;
+        for (int i = 0; i < nw; i++)
+            if (k2 == 0 || wr[i].ts != wr[k2 - 1].ts) wr[k2++] = wr[i]; /* duplicates: the first row */
+        nw = k2;
+        if (def && def->max_frames > 0 && def->max_frames < nw) nw = def->max_frames;
+        if ((hsize_t)nw * dims[1] > (hsize_t)INT32_MAX) {
+            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: worm %lld: too large", path, skpath, wid);
+            goto done;
+        }
+
+        /* skeleton index of each frame (-1 = none) and the range to read */
+        long long lo = -1, hi = -1;
+        for (int i = 0; i < nw; i++) {
+            int row = wr[i].row;
+            double s = have_sid ? sid[row] : (double)row;
+            if (have_hs && hs[row] == 0) s = -1;
+            if (have_good && good[row] == 0) s = -1;
+            if (!isfinite(s) || s != floor(s) || s < -1 || s >= (double)nsk) {
+                rc = rd_fail(IO_EFORMAT, err, errlen, "%s: " TD ".skeleton_id: row %d: %g is outside %s (0..%lld, or -1)",
+                             path, row, s, skpath, nsk - 1);
+                goto done;
+            }
+            long long si = (long long)s;
+            if (si >= 0) {
+                if (lo < 0 || si < lo) lo = si;
+                if (si > hi) hi = si;
+            }
+            skidx[i] = si;
+        }
+        free(blk);
+        blk = NULL;
+        if (lo >= 0) {
+            hsize_t cnt = (hsize_t)(hi - lo + 1);
+            if (cnt * dims[1] * 2 > ((hsize_t)1 << 31)) {
+                rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: worm %lld spans too many skeletons", path, skpath, wid);
+                goto done;
+            }
+            blk = malloc((size_t)cnt * (size_t)npts * 2 * sizeof *blk);
+            if (!blk) {
+                rc = rd_fail(IO_ENOMEM, err, errlen, "%s: %s: out of memory", path, skpath);
+                goto done;
+            }
+            hsize_t start[3] = {(hsize_t)lo, 0, 0}, count[3] = {cnt, dims[1], 2};
+            if (memspace >= 0) H5Sclose(memspace);
+            if (H5Sselect_hyperslab(skspace, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
+                (memspace = H5Screate_simple(3, count, NULL)) < 0 ||
+                H5Dread(sk, H5T_NATIVE_DOUBLE, memspace, skspace, H5P_DEFAULT, blk) < 0) {
+                rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: cannot be read (corrupt or truncated file)", path,
+                             skpath);
+                goto done;
+            }
+        }
+
+        io_worm *w = &rec->worms[wk];
+        if (rd_worm_alloc(w, nw, npts) != IO_OK) {
+            rc = rd_fail(IO_ENOMEM, err, errlen, "%s: out of memory", path);
+            goto done;
+        }
+        snprintf(w->id, sizeof w->id, "%lld", wid);
+        for (int i = 0; i < nw; i++) {
+            long long si = skidx[i];
+            w->t[i] = wr[i].ts / fps;
+            double *x = w->x + (size_t)i * npts, *y = w->y + (size_t)i * npts;
+            if (si < 0) {
+                for (int p = 0; p < npts; p++) x[p] = y[p] = NAN;
+                continue;
+            }
+            const double *bb = blk + (size_t)(si - lo) * npts * 2;
+            for (int p = 0; p < npts; p++) {
+                if (isinf(bb[2 * p]) || isinf(bb[2 * p + 1])) {
+                    rc = rd_fail(IO_EVALUE, err, errlen, "%s: %s: skeleton %lld, point %d: infinite coordinate", path,
+                                 skpath, si, p);
+                    goto done;
+                }
+                x[p] = bb[2 * p] * xy_factor;
+                y[p] = bb[2 * p + 1] * xy_factor;
+            }
+        }
+        rd_blank_partial_frames(w);
+        w->fps = fps;
+        snprintf(w->head, sizeof w->head, "L"); /* Tierpsy: head = first index */
+        if (strcmp(ventral, "clockwise") == 0) snprintf(w->ventral, sizeof w->ventral, "CW");
+        else if (strcmp(ventral, "anticlockwise") == 0 || strcmp(ventral, "counterclockwise") == 0)
+            snprintf(w->ventral, sizeof w->ventral, "CCW");
+        else if (ventral[0]) snprintf(w->ventral, sizeof w->ventral, "?");
     }
-    rd_blank_partial_frames(w);
-    w->fps = fps;
-    snprintf(w->head, sizeof w->head, "L"); /* Tierpsy: head = first index */
-    if (strcmp(ventral, "clockwise") == 0) snprintf(w->ventral, sizeof w->ventral, "CW");
-    else if (strcmp(ventral, "anticlockwise") == 0 || strcmp(ventral, "counterclockwise") == 0)
-        snprintf(w->ventral, sizeof w->ventral, "CCW");
-    else if (ventral[0]) snprintf(w->ventral, sizeof w->ventral, "?");
     rec->t_to_s = 1.0 / fps;
     rec->xy_to_um = xy_factor;
     snprintf(rec->units_t, sizeof rec->units_t, "%s", !t_cal ? "frames" : have_tu ? time_units : "");
@@ -630,8 +655,11 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
     snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);
 
     read_experiment_info(c.fid, rec->strain, sizeof rec->strain);
-    rd_buf_puts(&meta, "{\"software\":\"Tierpsy Tracker\",\"worm_index\":");
-    rd_buf_json_num(&meta, (double)want);
+    rd_buf_puts(&meta, "{\"software\":\"Tierpsy Tracker\"");
+    if (nu == 1) {
+        rd_buf_puts(&meta, ",\"worm_index\":");
+        rd_buf_json_num(&meta, (double)uniq[0]);
+    }
     rd_buf_puts(&meta, ",\"time_calibrated\":");
     rd_buf_puts(&meta, t_cal ? "true" : "false");
     rd_buf_puts(&meta, ",\"xy_calibrated\":");

@@ -297,8 +297,37 @@ static void t_featuresN(void **s) {
     write_tierpsy(p, &sp);
     io_recording r;
     char err[512] = "";
-    /* two worms: the caller must choose, and is told which exist */
-    expect_fail(p, NULL, IO_EARG, "2 worms (1, 4): choose one");
+    /* two worms: all of them unless one is chosen; an unknown one is told which exist */
+    assert_int_equal(read_worm(p, NULL, &r, err, sizeof err), IO_OK);
+    assert_int_equal(r.nworms, 2);
+    assert_string_equal(r.worms[0].id, "1");
+    assert_string_equal(r.worms[1].id, "4");
+    {
+        io_recording one;
+        assert_int_equal(read_worm(p, "4", &one, err, sizeof err), IO_OK);
+        const io_worm *a = &r.worms[1], *b = &one.worms[0];
+        assert_int_equal(a->nframes, b->nframes);
+        for (int i = 0; i < a->nframes * a->npts; i++)
+            assert_true((isnan(a->x[i]) && isnan(b->x[i])) || a->x[i] == b->x[i]);
+        for (int i = 0; i < a->nframes; i++) assert_true(a->t[i] == b->t[i]);
+        assert_null(strstr(r.metadata_json, "worm_index")); /* only for a single worm */
+        assert_non_null(strstr(one.metadata_json, "\"worm_index\":4"));
+        io_recording_free(&one);
+    }
+    io_recording_free(&r);
+    {
+        /* `wormcrawl fit` gives each worm of a multi-worm file its own row */
+        char t[4096];
+        snprintf(t, sizeof t, "%s", tu_tmppath("tierpsy_fit.csv"));
+        tu_cli_run(NULL, "fit '%s' -o '%s'", p, t); /* 4-6 frames: fits, or error rows */
+        tu_csv c;
+        assert_int_equal(tu_csv_load(t, &c), 0);
+        assert_int_equal(c.nrows, 2);
+        assert_true(tu_csv_get(&c, 0, "worm") == 1 && tu_csv_get(&c, 1, "worm") == 4);
+        assert_true(tu_csv_get(&c, 0, "frames") == 6 && tu_csv_get(&c, 1, "frames") == 4);
+        tu_csv_free(&c);
+        remove(t);
+    }
     expect_fail(p, "2", IO_EARG, "no worm '2' (worms: 1, 4)");
     expect_fail(p, "one", IO_EARG, "no worm 'one'");
     assert_int_equal(read_worm(p, "1", &r, err, sizeof err), IO_OK);
