@@ -281,7 +281,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
     tctx c = {path, err, errlen, -1};
     int rc = IO_OK;
     hid_t td = -1, tdtype = -1, tdspace = -1, sk = -1, skspace = -1, memspace = -1;
-    double *wi = NULL, *tsr = NULL, *fno = NULL, *sid = NULL, *hs = NULL, *good = NULL, *blk = NULL;
+    double *wi = NULL, *tsr = NULL, *fno = NULL, *sid = NULL, *hs = NULL, *good = NULL, *blk = NULL, *blk_all = NULL;
     long long *uniq = NULL, *skidx = NULL;
     trow *rows = NULL;
     rd_buf meta = {0};
@@ -535,6 +535,24 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
         rc = rd_fail(rc, err, errlen, "%s: out of memory", path);
         goto done;
     }
+    /* several worms: read the skeleton array once (the worms' skeletons interleave in
+     * *_skeletons.hdf5, where a per-worm range would re-read most of it for every worm) */
+    if (nu > 1 && nsk > 0) {
+        if ((hsize_t)nsk * dims[1] * 2 > ((hsize_t)1 << 31)) {
+            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: too many skeletons to read at once (choose a worm)", path,
+                         skpath);
+            goto done;
+        }
+        blk_all = malloc((size_t)nsk * (size_t)npts * 2 * sizeof *blk_all);
+        if (!blk_all) {
+            rc = rd_fail(IO_ENOMEM, err, errlen, "%s: %s: out of memory", path, skpath);
+            goto done;
+        }
+        if (H5Dread(sk, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, blk_all) < 0) {
+            rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: cannot be read (corrupt or truncated file)", path, skpath);
+            goto done;
+        }
+    }
     int g0 = 0;
     for (int wk = 0; wk < nu; wk++) {
         long long wid = uniq[wk];
@@ -593,7 +611,8 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
         }
         free(blk);
         blk = NULL;
-        if (lo >= 0) {
+        if (blk_all) lo = 0; /* index the whole array */
+        if (lo >= 0 && !blk_all) {
             hsize_t cnt = (hsize_t)(hi - lo + 1);
             if (cnt * dims[1] * 2 > ((hsize_t)1 << 31)) {
                 rc = rd_fail(IO_EFORMAT, err, errlen, "%s: %s: worm %lld spans too many skeletons", path, skpath, wid);
@@ -629,7 +648,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
                 for (int p = 0; p < npts; p++) x[p] = y[p] = NAN;
                 continue;
             }
-            const double *bb = blk + (size_t)(si - lo) * npts * 2;
+            const double *bb = (blk_all ? blk_all : blk) + (size_t)(si - lo) * npts * 2;
             for (int p = 0; p < npts; p++) {
                 if (isinf(bb[2 * p]) || isinf(bb[2 * p + 1])) {
                     rc = rd_fail(IO_EVALUE, err, errlen, "%s: %s: skeleton %lld, point %d: infinite coordinate", path,
@@ -701,6 +720,7 @@ done:
     free(rows);
     free(skidx);
     free(blk);
+    free(blk_all);
     free(meta.s);
     if (memspace >= 0) H5Sclose(memspace);
     if (skspace >= 0) H5Sclose(skspace);
