@@ -414,9 +414,11 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
         if (!(isfinite(ref.K[0]) && isfinite(ref.K[1])))
             fprintf(stderr,
                     "wormcrawl sweep: %s: Fang-Yen et al.'s media (1 mPa s, 28 Pa s) have no drag ratio in "
-                    "1..1e4 with this scene's drag (drag.alpha_t_exponent: see scenes/gait-sweep.scene); "
-                    "the frequency and wavelength panels are drawn without them\n",
-                    path);
+                    "1..1e4 with this scene's drag (%s); the frequency and wavelength panels are drawn without "
+                    "them\n",
+                    path,
+                    base->sim.drag.law == SIM_DRAG_POWER ? "the power law has no drag ratio"
+                                                         : "drag.alpha_t_exponent: see scenes/gait-sweep.scene");
     }
     char err[512] = "";
     io_atomic a;
@@ -566,6 +568,19 @@ int cmd_sweep(int argc, char **argv) {
         ntasks *= dims[k].nv;
         if (ntasks > 1000000) {
             cli_usage_error(CMD, "more than 1000000 combinations");
+            goto done;
+        }
+    }
+    /* a swept drag ratio under the power law would give identical rows */
+    if (base.sim.drag.law == SIM_DRAG_POWER) {
+        int has_ratio = 0, has_law = 0;
+        for (int k = 0; k < nd; k++) {
+            has_ratio |= !strcmp(dims[k].key, "drag.ratio") && dims[k].nv > 1;
+            has_law |= !strcmp(dims[k].key, "drag.law");
+        }
+        if (has_ratio && !has_law) {
+            cli_usage_error(CMD, "the drag ratio is swept but drag.law = power ignores it: give one value "
+                                 "(--ratio 40) and sweep drag.phi or drag.beta_n, or set drag.law=linear");
             goto done;
         }
     }

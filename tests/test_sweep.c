@@ -140,6 +140,15 @@ static void t_scene_section(void **s) {
     assert_int_equal(tu_cli_run(NULL, "sweep '%s' --ratio 0.5,2 -o '%s'", tu_scene("drag-sweep.scene"), t), 2); /* K >= 1 */
     assert_int_equal(tu_cli_run(NULL, "sweep '%s' --shard 5/4 -o '%s'", tu_scene("drag-sweep.scene"), t), 2);
     assert_int_equal(tu_cli_run(NULL, "sweep '%s'", tu_scene("drag-sweep.scene")), 2);
+    /* the power law has no drag ratio: sweeping it would give identical rows */
+    assert_int_equal(tu_cli_run(errp, "sweep '%s' --set drag.law=power -o '%s'", tu_scene("drag-sweep.scene"), t), 2);
+    e = tu_read_file(errp, NULL);
+    assert_non_null(e);
+    assert_non_null(strstr(e, "drag.law = power ignores it"));
+    free(e);
+    assert_int_equal(tu_cli_run(NULL, "sweep '%s' --set drag.law=power --ratio 40 --set drag.phi=0.5,1 --seconds 1 -o '%s'",
+                                tu_scene("drag-sweep.scene"), t),
+                     0);
     unlink(sc);
     unlink(errp);
     unlink(t);
