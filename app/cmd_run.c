@@ -361,12 +361,16 @@ int cmd_run(int argc, char **argv) {
         }
         if (cmd_render(rargc, rargv) != CLI_EXIT_OK) status = CLI_EXIT_RUNTIME;
     }
-    if (status == CLI_EXIT_OK && !quiet)
+    if (status == CLI_EXIT_OK && !quiet) {
         printf("%s: %.3g s simulated in %.3g s (%.0fx real time, %ld steps); speed %.4g um/s, "
                "f %.3g Hz, wavelength %.3g L, slip %.3g, heading change %.3g deg -> %s\n",
                sc.name, rec.sim_seconds, wall, wall > 0 ? rec.sim_seconds / wall : 0.0, rec.steps,
                kin.mean_speed_um_s, kin.frequency_hz, kin.wavelength_body_lengths, kin.slip,
                kin.heading_change_deg, outdir);
+        if (isnan(kin.mean_speed_um_s) && isfinite(kin.frequency_hz))
+            printf("%s: speed and slip need more than one undulation period (%.3g s) of simulated time\n",
+                   sc.name, 1.0 / kin.frequency_hz);
+    }
     free(settings);
     sim_recording_free(&rec);
     sim_state_free(state);
