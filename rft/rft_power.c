@@ -95,47 +95,43 @@ static void residual(const frame_geom *G, const coeffs *c, const double *U, doub
     if (scale) *scale = ds * sc;
 }
 
+/* One compass sweep: try U +- h along each coordinate in turn, moving U (and *f, its
+ * potential) to every trial point that is lower. Returns 1 when U moved. */
+static int compass_sweep(const frame_geom *G, const coeffs *c, double *U, double *f, double h) {
+    int moved = 0;
+    for (int d = 0; d < 3; d++)
+        for (int sg = -1; sg <= 1; sg += 2) {
+            double Y[3] = {U[0], U[1], U[2]};
+            Y[d] += sg * h;
+            double fy = potential(G, c, Y);
+            if (fy < *f) {
+                *f = fy;
+                memcpy(U, Y, sizeof Y);
+                moved = 1;
+            }
+        }
+    return moved;
+}
+
 /* 1 when no move of h (relative to |U|) along a coordinate lowers the potential: U is then the
  * minimiser to about h. Needed for gamma << 1, where the minimum puts a point's velocity at
  * zero, the force |u|^gamma there is steep (|1e-13|^0.08 ~ 0.1) and the force residual cannot
  * be made small in double precision although U is settled: a compass search from such
  * solutions moves U by 1e-13...4e-11 and lowers the potential by ~1e-15 relative. */
 static int stationary(const frame_geom *G, const coeffs *c, const double *U, double rel) {
-    double f0 = potential(G, c, U);
-    double h = rel * (fabs(U[0]) + fabs(U[1]) + fabs(U[2]) + 1e-300);
-    for (int d = 0; d < 3; d++)
-        for (int sg = -1; sg <= 1; sg += 2) {
-            double Y[3] = {U[0], U[1], U[2]};
-            Y[d] += sg * h;
-            if (potential(G, c, Y) < f0) return 0;
-        }
-    return 1;
+    double Y[3] = {U[0], U[1], U[2]}, f = potential(G, c, Y);
+    return !compass_sweep(G, c, Y, &f, rel * (fabs(U[0]) + fabs(U[1]) + fabs(U[2]) + 1e-300));
 }
 
 /* Compass search on the potential from U (in place): the fallback when Newton stalls (nearly
  * Coulomb drag, gamma ~ 0.1, where the quadratic model is poor). Descends for any C1 convex
  * potential; stops when steps of 1e-12 |U| no longer lower it, or after max_eval potentials. */
 static void compass(const frame_geom *G, const coeffs *c, double *U, int max_eval) {
-    double f0 = potential(G, c, U);
+    double f = potential(G, c, U);
     double n1 = fabs(U[0]) + fabs(U[1]) + fabs(U[2]) + 1e-300;
     double h = 1e-3 * n1;
-    int ev = 0;
-    while (h > 1e-12 * n1 && ev < max_eval) {
-        int better = 0;
-        for (int d = 0; d < 3; d++)
-            for (int sg = -1; sg <= 1; sg += 2) {
-                double Y[3] = {U[0], U[1], U[2]};
-                Y[d] += sg * h;
-                double f1 = potential(G, c, Y);
-                ev++;
-                if (f1 < f0) {
-                    f0 = f1;
-                    memcpy(U, Y, sizeof Y);
-                    better = 1;
-                }
-            }
-        if (!better) h *= 0.5;
-    }
+    for (int ev = 0; h > 1e-12 * n1 && ev < max_eval; ev += 6)
+        if (!compass_sweep(G, c, U, &f, h)) h *= 0.5;
 }
 
 /* Solve J x = r for symmetric J (cofactors). Returns 0 if singular. */
