@@ -243,6 +243,6 @@ double sim_model_explicit_dt_limit(const sim_model *m) {
 }
 
 double sim_drag_alpha_t(const sim_drag_def *d) {
-    if (d->alpha_t_exponent == 0.0) return d->alpha_t_Ns_m2;
+    /* pow(x, 0) is exactly 1 (C11 F.10.4.4): exponent 0 leaves alpha_t bit for bit as given */
     return d->alpha_t_Ns_m2 * pow(d->ratio / d->ratio_ref, d->alpha_t_exponent);
 }
