@@ -368,6 +368,12 @@ static double crossing_age(double cprev, double c, double level, double tprev, d
     return (1.0 - b) * (t - tprev);
 }
 
+/* Switch unit j to side sign; its field mean c crossed level since the previous update. */
+static void flip(neuro_state *st, int j, double sign, double c, double level) {
+    st->sigma[j] = sign;
+    st->late[j] = crossing_age(st->cprev[j], c, level, st->tprev, st->t);
+}
+
 static void proprio_update(const neuro_model *m, neuro_state *st, const double *sensed) {
     const neuro_proprio_def *p = &m->def.proprio;
     int n = m->njoints;
@@ -379,13 +385,8 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
         int cnt = 0;
         for (int j = 0; j < n && m->s[j] <= m->s[0] + p->head_field_L + 1e-12; j++) { c += sensed[j]; cnt++; }
         c /= cnt;
-        if (st->sigma[0] > 0 && c > th) {
-            st->sigma[0] = -1;
-            st->late[0] = crossing_age(st->cprev[0], c, th, st->tprev, st->t);
-        } else if (st->sigma[0] < 0 && c < -th) {
-            st->sigma[0] = 1;
-            st->late[0] = crossing_age(st->cprev[0], c, -th, st->tprev, st->t);
-        }
+        if (st->sigma[0] > 0 && c > th) flip(st, 0, -1.0, c, th);
+        else if (st->sigma[0] < 0 && c < -th) flip(st, 0, 1.0, c, -th);
         st->cprev[0] = c;
     }
     /* the others copy the bend anterior to them (update tail first so each sees the old state) */
@@ -393,13 +394,8 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
         double c = 0;
         for (int k = m->field_lo[j]; k <= m->field_hi[j]; k++) c += sensed[k];
         c /= (m->field_hi[j] - m->field_lo[j] + 1);
-        if (c > th && st->sigma[j] < 0) {
-            st->sigma[j] = 1;
-            st->late[j] = crossing_age(st->cprev[j], c, th, st->tprev, st->t);
-        } else if (c < -th && st->sigma[j] > 0) {
-            st->sigma[j] = -1;
-            st->late[j] = crossing_age(st->cprev[j], c, -th, st->tprev, st->t);
-        }
+        if (c > th && st->sigma[j] < 0) flip(st, j, 1.0, c, th);
+        else if (c < -th && st->sigma[j] > 0) flip(st, j, -1.0, c, -th);
         st->cprev[j] = c;
     }
     st->tprev = st->t;
