@@ -341,8 +341,8 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
             psi_sum += amp;
             psi_n++;
         }
-        if (!failed && isfinite(speed[j]) && isfinite(slip[j]) && fabs(slip[j]) > 1e-6) {
-            c_sum += speed[j] / slip[j];
+        if (isfinite(wspeed[j])) {
+            c_sum += wspeed[j];
             c_n++;
         }
     }
