@@ -133,8 +133,6 @@ static int attr_str(tctx *c, const char *name, char *out, size_t n) {
 
 /* ---- table fields ---- */
 
-/* Read numeric field name of the compound table into out[nrows] as doubles.
- * Returns 1 read, 0 absent, negative = error written. */
 /* 1 when t is one of HDF5's standard number types (IEEE floats, 8-64-bit integers, either byte
  * order). Anything else in a tracker's file is a damaged type description, which HDF5's
  * converters trust (a damaged float layout overflows a buffer inside H5T__bit_get_d). */
@@ -148,6 +146,8 @@ static int std_number_type(hid_t t) {
     return 0;
 }
 
+/* Read numeric field name of the compound table into out[nrows] as doubles.
+ * Returns 1 read, 0 absent, negative = error written. */
 static int read_field(tctx *c, hid_t dset, hid_t ftype, const char *name, double *out) {
     int idx = H5Tget_member_index(ftype, name);
     if (idx < 0) return 0;
@@ -202,7 +202,11 @@ static int check_extent(tctx *c, hid_t dset, const char *name, hsize_t nelem, si
 /* Tierpsy's /experiment_info: a scalar string dataset holding a JSON object (strain, sex,
  * stage, ...). Copies its "strain" into strain[n] when present; anything missing, damaged or
  * over 1 MB is ignored (the recording itself does not depend on it). */
-static void read_experiment_info(hid_t fid, char *strain, size_t n) {
+static void read_experiment_info(const tctx *c, char *strain, size_t n) {
+    hid_t fid = c->fid;
+    tctx quiet = *c; /* a damaged /experiment_info is skipped, not an error */
+    quiet.err = NULL;
+    quiet.errlen = 0;
     if (H5Lexists(fid, "/experiment_info", H5P_DEFAULT) <= 0) return;
     hid_t d = H5Dopen2(fid, "/experiment_info", H5P_DEFAULT);
     if (d < 0) return;
@@ -220,7 +224,7 @@ static void read_experiment_info(hid_t fid, char *strain, size_t n) {
             H5Tclose(mt);
         } else {
             size_t sz = H5Tget_size(t);
-            if (sz > 0 && sz < (1u << 20) && (double)H5Dget_storage_size(d) * 1100.0 + 4096 >= (double)sz) {
+            if (sz > 0 && sz < (1u << 20) && check_extent(&quiet, d, "/experiment_info", 1, sz) == 0) {
                 hid_t mt = H5Tcopy(H5T_C_S1);
                 H5Tset_size(mt, sz + 1);
                 H5Tset_strpad(mt, H5T_STR_NULLTERM);
@@ -673,7 +677,7 @@ int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec,
     snprintf(rec->units_x, sizeof rec->units_x, "%s", featuresN ? (xy_cal ? "micrometers" : "pixels") : "pixels");
     snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);
 
-    read_experiment_info(c.fid, rec->strain, sizeof rec->strain);
+    read_experiment_info(&c, rec->strain, sizeof rec->strain);
     rd_buf_puts(&meta, "{\"software\":\"Tierpsy Tracker\"");
     if (nu == 1) {
         rd_buf_puts(&meta, ",\"worm_index\":");
