@@ -10,34 +10,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "render.h"
 
-
-static int exists(const char *p) {
-    struct stat st;
-    return stat(p, &st) == 0;
-}
-
-/* Entries of p's directory named basename(p) + ".tmp*". */
-static int leftovers(const char *p) {
-    char dir[4096], pre[600];
-    snprintf(dir, sizeof dir, "%s", p);
-    char *slash = strrchr(dir, '/');
-    if (!slash) return -1;
-    snprintf(pre, sizeof pre, "%s.tmp", slash + 1);
-    *slash = 0;
-    DIR *d = opendir(dir);
-    if (!d) return -1;
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strncmp(e->d_name, pre, strlen(pre)) == 0) n++;
-    closedir(d);
-    return n;
-}
 
 static void rm_rf(const char *p) {
     char cmd[4200];
@@ -114,8 +90,8 @@ static void t_bad_options(void **state) {
         assert_non_null(strstr(msg, cases[i].needle));
         assert_non_null(strstr(msg, "wormcrawl render"));
         free(msg);
-        assert_false(exists(out));
-        assert_int_equal(leftovers(out), 0);
+        assert_false(tu_exists(out));
+        assert_int_equal(tu_leftovers(out), 0);
     }
 }
 
@@ -138,8 +114,8 @@ static void t_unreadable_input(void **state) {
             assert_non_null(msg);
             assert_non_null(strstr(msg, inputs[i][1] == 'n' ? "/nonexistent/worm.wcon" : inputs[i]));
             free(msg);
-            assert_false(exists(target));
-            assert_int_equal(leftovers(target), 0);
+            assert_false(tu_exists(target));
+            assert_int_equal(tu_leftovers(target), 0);
         }
     unlink(junk);
 }
@@ -162,8 +138,8 @@ static void t_osmesa_missing(void **state) {
     for (const char *c = msg; *c; c++) lines += *c == '\n';
     assert_int_equal(lines, 1);
     free(msg);
-    assert_false(exists(out));
-    assert_int_equal(leftovers(out), 0);
+    assert_false(tu_exists(out));
+    assert_int_equal(tu_leftovers(out), 0);
     /* not needed by commands that do not render, and not even loaded by them */
     snprintf(cmd, sizeof cmd, "WORMCRAWL_OSMESA=/nonexistent/libOSMesa.so.8 '%s' info '%s' >/dev/null 2>&1", tu_cli(), in);
     assert_int_equal(tu_run(cmd, NULL), 0);
@@ -187,7 +163,7 @@ static void t_png_directory(void **state) {
     assert_int_equal(run_render(args, &msg), 0);
     free(msg);
     assert_int_equal(count_frames(dir), 4);
-    assert_int_equal(leftovers(dir), 0);
+    assert_int_equal(tu_leftovers(dir), 0);
     char f0[4200], f3[4200];
     snprintf(f0, sizeof f0, "%s/frame_000000.png", dir);
     snprintf(f3, sizeof f3, "%s/frame_000003.png", dir);
@@ -214,9 +190,9 @@ static void t_png_directory(void **state) {
     assert_int_equal(run_render(args, &msg), 1);
     assert_non_null(strstr(msg, "refusing"));
     free(msg);
-    assert_true(exists(foreign));
+    assert_true(tu_exists(foreign));
     assert_int_equal(count_frames(dir), 2);
-    assert_int_equal(leftovers(dir), 0);
+    assert_int_equal(tu_leftovers(dir), 0);
     rm_rf(dir);
 }
 
@@ -252,7 +228,7 @@ static void t_compare_side_by_side(void **state) {
              in, png);
     assert_int_equal(run_render(args, &msg), 0);
     free(msg);
-    assert_true(exists(png));
+    assert_true(tu_exists(png));
     unlink(png);
 }
 
@@ -270,7 +246,7 @@ static void t_mp4_frames(void **state) {
     snprintf(args, sizeof args, "'%s' -o '%s' --fps 20 --size 160x120 --camera plate --quiet", in, mp4);
     assert_int_equal(run_render(args, &msg), 0);
     free(msg);
-    assert_int_equal(leftovers(mp4), 0);
+    assert_int_equal(tu_leftovers(mp4), 0);
     char cmd[4400], *out = NULL;
     snprintf(cmd, sizeof cmd,
              "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
@@ -353,8 +329,8 @@ static void t_scene_input(void **state) {
     assert_int_equal(run_render(args, &msg), 1);
     assert_non_null(strstr(msg, "duration_s"));
     free(msg);
-    assert_false(exists(dir));
-    assert_int_equal(leftovers(dir), 0);
+    assert_false(tu_exists(dir));
+    assert_int_equal(tu_leftovers(dir), 0);
     unlink(scene);
 }
 
@@ -381,7 +357,7 @@ static void t_run_movie(void **state) {
     assert_int_equal(st, 0);
     char sum[4200];
     snprintf(sum, sizeof sum, "%s/summary.json", rundir);
-    assert_true(exists(sum));
+    assert_true(tu_exists(sum));
     snprintf(cmd, sizeof cmd,
              "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
              "stream=nb_read_frames,width,height -of default=nw=1 '%s'", mp4);
@@ -393,7 +369,7 @@ static void t_run_movie(void **state) {
     rm_rf(rundir);
     snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --movie '%s.avi' -q 2>&1", tu_cli(), scene, rundir, mp4);
     assert_int_equal(tu_run(cmd, NULL), 2);
-    assert_false(exists(rundir));
+    assert_false(tu_exists(rundir));
     unlink(mp4);
     unlink(scene);
 }

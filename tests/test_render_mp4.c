@@ -4,11 +4,9 @@
 #define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "render.h"
@@ -24,29 +22,6 @@ static int have_ffmpeg(void) {
             skip();                                                                \
         }                                                                          \
     } while (0)
-
-static int exists(const char *p) {
-    struct stat st;
-    return stat(p, &st) == 0;
-}
-
-/* Entries in p's directory whose name starts with basename(p) + ".tmp". */
-static int leftovers(const char *p) {
-    char dir[4096], pre[600];
-    snprintf(dir, sizeof dir, "%s", p);
-    char *slash = strrchr(dir, '/');
-    if (!slash) return -1;
-    snprintf(pre, sizeof pre, "%s.tmp", slash + 1);
-    *slash = 0;
-    DIR *d = opendir(dir);
-    if (!d) return -1;
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strncmp(e->d_name, pre, strlen(pre)) == 0) n++;
-    closedir(d);
-    return n;
-}
 
 /* A synthetic frame: gradient background and a square moving with the frame number. */
 static void synth(unsigned char *rgb, int w, int h, int k) {
@@ -82,7 +57,7 @@ static void t_ffprobe_agrees(void **state) {
     char err[512] = "";
     render_mp4 *m = NULL;
     assert_int_equal(render_mp4_open(&m, path, &d, err, sizeof err), RENDER_OK);
-    assert_false(exists(path)); /* only the temporary exists while writing */
+    assert_false(tu_exists(path)); /* only the temporary exists while writing */
     unsigned char *rgb = malloc((size_t)w * h * 3);
     for (int k = 0; k < nframes; k++) {
         synth(rgb, w, h, k);
@@ -93,8 +68,8 @@ static void t_ffprobe_agrees(void **state) {
     if (rc != RENDER_OK) print_message("close: %s\n", err);
     assert_int_equal(rc, RENDER_OK);
     assert_int_equal(st.frames, nframes);
-    assert_true(exists(path));
-    assert_int_equal(leftovers(path), 0);
+    assert_true(tu_exists(path));
+    assert_int_equal(tu_leftovers(path), 0);
     char cmd[4400], *out = NULL;
     snprintf(cmd, sizeof cmd,
              "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
@@ -131,8 +106,8 @@ static void t_abort_leaves_nothing(void **state) {
         assert_int_equal(render_mp4_write(m, rgb, err, sizeof err), RENDER_OK);
     }
     render_mp4_abort(m);
-    assert_false(exists(path));
-    assert_int_equal(leftovers(path), 0);
+    assert_false(tu_exists(path));
+    assert_int_equal(tu_leftovers(path), 0);
 }
 
 /* ffmpeg rejects the preset: close reports ffmpeg's own message, no file is left. */
@@ -156,8 +131,8 @@ static void t_ffmpeg_failure_reported(void **state) {
     print_message("error: %s\n", err);
     assert_int_not_equal(rc2, RENDER_OK);
     assert_non_null(strstr(err, "ffmpeg"));
-    assert_false(exists(path));
-    assert_int_equal(leftovers(path), 0);
+    assert_false(tu_exists(path));
+    assert_int_equal(tu_leftovers(path), 0);
 }
 
 static void t_missing_ffmpeg_and_bad_args(void **state) {
@@ -173,8 +148,8 @@ static void t_missing_ffmpeg_and_bad_args(void **state) {
     assert_int_equal(render_mp4_open(&m, path, &d, err, sizeof err), RENDER_EEXEC);
     assert_null(m);
     assert_non_null(strstr(err, "/nonexistent/ffmpeg"));
-    assert_false(exists(path));
-    assert_int_equal(leftovers(path), 0);
+    assert_false(tu_exists(path));
+    assert_int_equal(tu_leftovers(path), 0);
     d = render_mp4_default_def();
     d.width = 65; /* odd: yuv420p needs even sizes */
     assert_int_equal(render_mp4_open(&m, path, &d, err, sizeof err), RENDER_EARG);
@@ -187,7 +162,7 @@ static void t_missing_ffmpeg_and_bad_args(void **state) {
     d.height = 0;
     assert_int_equal(render_mp4_open(&m, path, &d, err, sizeof err), RENDER_EARG);
     assert_non_null(strstr(err, "size"));
-    assert_int_equal(leftovers(path), 0);
+    assert_int_equal(tu_leftovers(path), 0);
     assert_int_equal(render_mp4_open(&m, "/nonexistent-dir/out.mp4", NULL, err, sizeof err), RENDER_EWRITE);
 }
 

@@ -1,6 +1,7 @@
 /* testutil.c — helpers shared by the cmocka test programs. */
 #define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -230,4 +231,26 @@ unsigned tu_png_width(const char *path) {
     unsigned w = (unsigned)u[0] << 24 | (unsigned)u[1] << 16 | (unsigned)u[2] << 8 | u[3];
     free(b);
     return w;
+}
+
+int tu_exists(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+int tu_leftovers(const char *path) {
+    char dir[4096], pre[600];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash) return -1;
+    snprintf(pre, sizeof pre, "%s.tmp", slash + 1);
+    *slash = 0;
+    DIR *d = opendir(dir);
+    if (!d) return -1;
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        if (strncmp(e->d_name, pre, strlen(pre)) == 0) n++;
+    closedir(d);
+    return n;
 }

@@ -36,6 +36,11 @@ const char *tu_scene(const char *name);
 /* Run `wormcrawl ARGS` (ARGS from fmt, shell-quoted by the caller) with stdout discarded and
  * stderr written to errpath (NULL: discarded); returns the exit status. */
 int tu_cli_run(const char *errpath, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* 1 when path exists. */
+int tu_exists(const char *path);
+/* Number of entries in path's directory named basename(path) + ".tmp*" (what an atomic writer
+ * leaves behind when it fails to clean up), or -1 when the directory cannot be read. */
+int tu_leftovers(const char *path);
 /* Width of the PNG file at path (fails the test unless it is a PNG of more than 1000 bytes). */
 unsigned tu_png_width(const char *path);
 /* Relative difference |a-b|/max(|a|,|b|,tiny). */
