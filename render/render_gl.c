@@ -138,7 +138,7 @@ static const char *k_fs_flat =
 #define LSAN_RESUME() ((void)0)
 #endif
 
-static double now_ms(void) {
+double render_now_ms(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
@@ -485,7 +485,7 @@ static int check_frame(const render_frame_desc *f, char *err, size_t errlen) {
 
 int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb, size_t rgb_size,
                  render_stats *stats, char *err, size_t errlen) {
-    double t0 = now_ms();
+    double t0 = render_now_ms();
     if (stats) memset(stats, 0, sizeof *stats);
     if (!ctx || !f || !rgb) {
         render_errf(err, errlen, "render: frame: NULL argument");
@@ -739,7 +739,7 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
     GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     if (rc) return rc;
     GL(glFinish)();
-    double t1 = now_ms();
+    double t1 = render_now_ms();
 
     if (ctx->msaa) {
         GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo_ms);
@@ -750,7 +750,7 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
     GL(glPixelStorei)(GL_PACK_ALIGNMENT, 1);
     GL(glReadPixels)(0, 0, W, H, GL_RGB, GL_UNSIGNED_BYTE, rgb);
     GLenum e = GL(glGetError)();
-    double t2 = now_ms();
+    double t2 = render_now_ms();
     if (e != GL_NO_ERROR) {
         render_errf(err, errlen, "render: frame: OpenGL error 0x%04x", (unsigned)e);
         return RENDER_EGL;
@@ -758,7 +758,7 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
 
     render_image im = {rgb, W, H, 0, 0, W, H};
     render_draw_overlays(&im, d, f);
-    double t3 = now_ms();
+    double t3 = render_now_ms();
     if (stats) {
         stats->draw_ms = t1 - t0;
         stats->readback_ms = t2 - t1;

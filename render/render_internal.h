@@ -104,4 +104,7 @@ void render_mesh_plate_rim(render_mesh *m, double cx, double cy, double r, doubl
 void render_mesh_quad(render_mesh *m, const double xy[4][2], double z, const double n[4][2],
                       const double uv[4][2]);
 
+/* Monotonic clock for the per-stage timings, ms. */
+double render_now_ms(void);
+
 #endif

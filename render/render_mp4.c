@@ -45,12 +45,6 @@ struct render_mp4 {
     render_mp4_stats st;
 };
 
-static double now_ms(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
 render_mp4_def render_mp4_default_def(void) {
     render_mp4_def d;
     memset(&d, 0, sizeof d);
@@ -256,12 +250,12 @@ int render_mp4_open(render_mp4 **out, const char *path, const render_mp4_def *de
 
 int render_mp4_write(render_mp4 *m, const uint8_t *rgb, char *err, size_t errlen) {
     if (!m || !rgb) return RENDER_EARG;
-    double t0 = now_ms();
+    double t0 = render_now_ms();
     pthread_mutex_lock(&m->mu);
     while (m->count == m->nslot && !m->failed) pthread_cond_wait(&m->cv, &m->mu);
     int failed = m->failed, werr = m->werr;
     pthread_mutex_unlock(&m->mu);
-    double t1 = now_ms();
+    double t1 = render_now_ms();
     m->st.wait_ms += t1 - t0;
     if (failed) {
         render_errf(err, errlen, "%s: frame %d: ffmpeg stopped reading (%s)", m->path, m->st.frames,
@@ -270,7 +264,7 @@ int render_mp4_write(render_mp4 *m, const uint8_t *rgb, char *err, size_t errlen
     }
     /* The tail slot is free and the writer only reads [head, head + count): copy unlocked. */
     memcpy(m->slot[m->tail], rgb, m->frame_bytes);
-    m->st.copy_ms += now_ms() - t1;
+    m->st.copy_ms += render_now_ms() - t1;
     pthread_mutex_lock(&m->mu);
     m->tail = (m->tail + 1) % m->nslot;
     m->count++;
@@ -311,9 +305,9 @@ static int finish_child(render_mp4 *m, int kill_it) {
 
 int render_mp4_close(render_mp4 *m, render_mp4_stats *stats, char *err, size_t errlen) {
     if (!m) return RENDER_EARG;
-    double t0 = now_ms();
+    double t0 = render_now_ms();
     int status = finish_child(m, 0);
-    m->st.close_ms = now_ms() - t0;
+    m->st.close_ms = render_now_ms() - t0;
     if (stats) *stats = m->st;
     int rc = RENDER_OK;
     char msg[512];
