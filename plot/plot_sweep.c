@@ -1,6 +1,6 @@
-/* plot_sweep.c — sweep and per-strain figures with cairo (see plot_sweep.h). */
+/* plot_sweep.c — sweep, per-strain and distance figures with cairo (plot.h). */
 #define _DEFAULT_SOURCE /* M_PI */
-#include "plot_sweep.h"
+#include "plot/plot.h"
 
 #include <math.h>
 #include <stdio.h>
