@@ -23,6 +23,7 @@ typedef struct render_opts {
     int overlay;
     int crf, msaa, quiet;
     int ventral; /* RENDER_VENTRAL_* when given */
+    int medium;  /* -1 = from the input, else RENDER_MEDIUM_* */
 } render_opts;
 
 static int opt_msaa(void *field, const char *v, char *msg, size_t n) {
@@ -37,6 +38,7 @@ static int opt_msaa(void *field, const char *v, char *msg, size_t n) {
 
 static const int k_cameras[] = {MOVIE_CAMERA_FOLLOW, MOVIE_CAMERA_PLATE};
 static const int k_ventral[] = {RENDER_VENTRAL_LEFT, RENDER_VENTRAL_RIGHT, RENDER_VENTRAL_UNKNOWN};
+static const int k_media[] = {-1, RENDER_MEDIUM_AGAR, RENDER_MEDIUM_LIQUID};
 
 #define O(m) offsetof(render_opts, m)
 static const cli_opt k_opts[] = {
@@ -71,6 +73,10 @@ static const cli_opt k_opts[] = {
      .help = "which worm of a multi-worm file (default: the first)"},
     {"--ventral", NULL, "cw|ccw|none", CLI_CHOICE, O(ventral), .choices = "cw|ccw|none", .values = k_ventral,
      .flags = CLI_NOCASE, .help = "ventral side (WCON convention, from the head); default: the file's"},
+    {"--medium", NULL, "auto|agar|liquid", CLI_CHOICE, O(medium), .choices = "auto|agar|liquid", .values = k_media,
+     .flags = CLI_NOCASE,
+     .help = "what the worm is drawn in; auto (default): the input's medium (a scene's\n"
+             "or run's medium, a WCON file's metadata \"media\"), agar when it names none"},
     {"--msaa", NULL, "N", CLI_CALL, O(msaa), .fn = opt_msaa,
      .help = "multisample anti-aliasing 0, 2, 4 (default 0: edge fringes)"},
     {"--quiet", "-q", NULL, CLI_FLAG, O(quiet), .help = "no progress or summary on stderr"},
@@ -80,7 +86,8 @@ static const cli_opt k_opts[] = {
 static const cli_cmd k_cmd = {
     CMD, "usage: wormcrawl render INPUT -o OUT.mp4|DIR|FRAME.png [options]",
     "Render a crawling worm offscreen (OSMesa, no display needed): the body as a shaded tube on\n"
-    "an agar plate with its shadow and its track, a scale bar, the time and a behaviour label.\n"
+    "an agar plate with its shadow and its track (or, for a swimmer, in a clear liquid with no\n"
+    "track), a scale bar, the time and a behaviour label.\n"
     "INPUT: a recording (WCON .wcon/.zip, Worm Tracker 2 .mat, Tierpsy .hdf5, CSV, ...), a\n"
     "`wormcrawl run` output directory (its worm.wcon), or a scene file (.scene), simulated\n"
     "first (as `wormcrawl run` would) and then rendered, labelled with the scene's behaviours.\n",
@@ -113,6 +120,7 @@ int cmd_render(int argc, char **argv) {
     o.speed = 1;
     o.crf = 23;
     o.camera = MOVIE_CAMERA_FOLLOW;
+    o.medium = -1;
     cli_args a;
     int rc = cli_parse(&k_cmd, argc, argv, &o, &a);
     if (rc >= 0) return rc;
@@ -132,6 +140,8 @@ int cmd_render(int argc, char **argv) {
     ld.worm = o.worm;
     ld.ventral_set = cli_given(&k_cmd, &a, "--ventral") != NULL;
     ld.ventral = o.ventral;
+    ld.medium_set = o.medium >= 0;
+    ld.medium = o.medium;
     if (isfinite(d.to_s) && d.to_s > 0) ld.until_s = d.to_s; /* a scene: simulate only as far as needed */
     const char *input = a.pos[0];
     cli_args_free(&a);
@@ -163,9 +173,11 @@ int cmd_render(int argc, char **argv) {
     if (!ok) fprintf(stderr, "wormcrawl render: %s\n", err[0] ? err : "failed");
     else if (!o.quiet)
         fprintf(stderr,
-                "render: wrote %s: %d frame%s %dx%d at %g fps in %.2f s (%.0f frames/s; per frame: draw %.2f ms, "
-                "readback %.2f ms%s)\n",
-                o.output, st.frames, st.frames == 1 ? "" : "s", d.width, d.height, d.fps, st.seconds,
+                "render: wrote %s: %d frame%s %dx%d at %g fps, %s%s%s%s, in %.2f s (%.0f frames/s; per frame: draw "
+                "%.2f ms, readback %.2f ms%s)\n",
+                o.output, st.frames, st.frames == 1 ? "" : "s", d.width, d.height, d.fps,
+                src.medium == RENDER_MEDIUM_LIQUID ? "in liquid" : "on agar", src.medium_name[0] ? " (" : "",
+                src.medium_name, src.medium_name[0] ? ")" : "", st.seconds,
                 st.frames / (st.seconds + 1e-9), st.draw_ms, st.readback_ms, kind == MOVIE_OUT_MP4 ? ", encode in ffmpeg" : "");
     movie_source_free(&src);
     movie_source_free(&cmp);

@@ -50,9 +50,17 @@ typedef struct movie_source {
     double length_um;      /* body length, um */
     int ventral;           /* RENDER_VENTRAL_* */
     int posture_only;      /* no lab-frame path: no motion labels */
+    int medium;            /* RENDER_MEDIUM_*: what the worm moves in, drawn as such */
+    char medium_name[48];  /* the medium's name as the source gives it ("" = not named: agar) */
 } movie_source;
 
 void movie_source_free(movie_source *s);
+/* RENDER_MEDIUM_* of a medium's name: rft/'s table first ("buffer", "viscous:<mPa s>", "agar-2pct",
+ * ...: liquid or gel), else the words a free-text WCON "media" uses: "agar", "NGM", "gel", "plate"
+ * -> agar; "buffer", "M9", "water", "liquid", "solution", "dextran", "methylcellulose" -> liquid
+ * (case-insensitive). -1 when the name says neither (NULL or ""). */
+int movie_medium_of_name(const char *name);
+
 /* The frames of a recording's worm that have a complete skeleton (head first, "head": "R"
  * reversed). title NULL: the file's strain or name is used by movie_source_load. */
 int movie_source_from_worm(const io_worm *w, const char *title, movie_source *s, char *err, size_t errlen);
@@ -65,10 +73,16 @@ typedef struct movie_load_def {
     int ventral_set;    /* 1 = override the ventral side with `ventral` */
     int ventral;        /* RENDER_VENTRAL_* */
     double until_s;     /* a scene file: simulate only this far (0 = its whole duration) */
+    int medium_set;     /* 1 = draw the worm in `medium` whatever the input says */
+    int medium;         /* RENDER_MEDIUM_* */
 } movie_load_def;
 
 movie_load_def movie_load_default_def(void);
-/* A recording file, a `wormcrawl run` directory or a .scene file, as described above. */
+/* A recording file, a `wormcrawl run` directory or a .scene file, as described above. The
+ * medium comes from the input: a scene's drag.medium, a run directory's summary.json
+ * ("medium", "medium_kind"), a WCON file's metadata "media"; a name is looked up in rft/'s
+ * medium table (its kind: liquid or gel), else read by movie_medium_of_name's words; an input
+ * that names none is drawn on agar. */
 int movie_source_load(const char *path, const movie_load_def *d, movie_source *s, char *err, size_t errlen);
 
 /* The observed and predicted centre-of-mass paths of `wormcrawl predict -o` (columns t_s,

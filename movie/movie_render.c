@@ -280,6 +280,7 @@ static void compose(job *j, double ts, render_frame_desc *f) {
     f->t_s = ts;
     render_panel *p0 = &f->panels[0], *p1 = &f->panels[1];
     p0->title = a->title;
+    p0->medium = a->medium; /* one panel with two worms: the first's medium */
     int fa = fill_worm(&p0->worms[0], a, ts, j->px, j->py);
     p0->nworms = fa >= 0 ? 1 : 0;
     p0->label = fa >= 0 ? a->label[fa] : "no skeleton";
@@ -305,6 +306,7 @@ static void compose(job *j, double ts, render_frame_desc *f) {
     }
     if (j->side) {
         p1->title = b->title;
+        p1->medium = b->medium;
         p1->label = fb >= 0 ? b->label[fb] : "no skeleton";
     } else {
         p0->title = j->both;

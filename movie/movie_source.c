@@ -5,6 +5,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <ctype.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -13,6 +14,7 @@
 
 #include "neuro/neuro.h"
 #include "render/render.h"
+#include "rft/rft.h"
 #include "scenes/scene.h"
 
 void movie_source_free(movie_source *s) {
@@ -79,6 +81,57 @@ static void label_by_timeline(movie_source *s, const double *start, const char *
             if (start[q] <= s->t[f] + 1e-9) e = q;
         s->label[f] = e >= 0 ? name[e] : NULL;
     }
+}
+
+/* ---- the medium ------------------------------------------------------------------------------ */
+
+/* Does text hold word (ASCII, case-insensitive)? */
+static int has_word(const char *text, const char *word) {
+    size_t n = strlen(word);
+    for (const char *p = text; *p; p++) {
+        size_t i = 0;
+        while (i < n && p[i] && tolower((unsigned char)p[i]) == word[i]) i++;
+        if (i == n) return 1;
+    }
+    return 0;
+}
+
+int movie_medium_of_name(const char *name) {
+    if (!name || !name[0]) return -1;
+    rft_medium md;
+    if (rft_medium_lookup(name, &md, NULL, 0) == WC_OK)
+        return md.kind == RFT_MEDIUM_LIQUID ? RENDER_MEDIUM_LIQUID : RENDER_MEDIUM_AGAR;
+    /* liquids first: "M9 buffer on an agar-free dish" is a liquid, "NGM agar" a plate */
+    static const char *liquid[] = {"buffer", "m9", "water", "liquid", "solution", "dextran", "methylcellulose", "swim"};
+    static const char *gel[] = {"agar", "ngm", "gel", "plate", "crawl"};
+    for (size_t i = 0; i < sizeof liquid / sizeof *liquid; i++)
+        if (has_word(name, liquid[i])) return RENDER_MEDIUM_LIQUID;
+    for (size_t i = 0; i < sizeof gel / sizeof *gel; i++)
+        if (has_word(name, gel[i])) return RENDER_MEDIUM_AGAR;
+    return -1;
+}
+
+/* Set the source's medium from a name (kind_hint: "liquid" / "gel" as summary.json writes it,
+ * may be NULL); a name that says nothing leaves the source as it is. */
+static void set_medium(movie_source *s, const char *name, const char *kind_hint) {
+    int m = -1;
+    if (kind_hint && !strcmp(kind_hint, "liquid")) m = RENDER_MEDIUM_LIQUID;
+    else if (kind_hint && !strcmp(kind_hint, "gel")) m = RENDER_MEDIUM_AGAR;
+    if (m < 0) m = movie_medium_of_name(name);
+    if (m < 0) return;
+    s->medium = m;
+    snprintf(s->medium_name, sizeof s->medium_name, "%s", name && name[0] ? name : kind_hint);
+}
+
+/* WCON metadata "media" (a recording's, or a run's worm.wcon). */
+static void medium_from_metadata(movie_source *s, const char *metadata_json) {
+    if (!metadata_json) return;
+    yajl_val root = yajl_tree_parse(metadata_json, NULL, 0);
+    if (!root) return;
+    const char *k[] = {"media", NULL};
+    yajl_val v = yajl_tree_get(root, k, yajl_t_string);
+    if (v) set_medium(s, YAJL_GET_STRING(v), NULL);
+    yajl_tree_free(root);
 }
 
 /* ---- from a recording ------------------------------------------------------------------------ */
@@ -198,6 +251,7 @@ int movie_source_from_sim(const sim_model *m, const sim_recording *r, const char
     /* sim.h: positive curvature = ventral = the worm's right seen from above, i.e. the left of
      * the head -> tail direction */
     s->ventral = RENDER_VENTRAL_LEFT;
+    set_medium(s, d->drag.medium, NULL); /* a scene without a medium: agar */
     if (title) snprintf(s->title, sizeof s->title, "%s", title);
     return WC_OK;
 }
@@ -235,6 +289,7 @@ static int load_scene(const char *path, const movie_load_def *d, movie_source *s
  * timeline for the labels and the body for the radius profile. */
 typedef struct run_info {
     char scene[64];
+    char medium[48], medium_kind[16];
     int nevents;
     double start[64];
     char behaviour[64][32];
@@ -255,6 +310,11 @@ static int read_run_info(const char *dir, run_info *ri) {
     const char *k_scene[] = {"scene", NULL}, *k_tl[] = {"timeline", NULL}, *k_set[] = {"settings", NULL};
     yajl_val v = yajl_tree_get(root, k_scene, yajl_t_string);
     if (v) snprintf(ri->scene, sizeof ri->scene, "%s", YAJL_GET_STRING(v));
+    const char *k_med[] = {"medium", NULL}, *k_kind[] = {"medium_kind", NULL};
+    v = yajl_tree_get(root, k_med, yajl_t_string);
+    if (v) snprintf(ri->medium, sizeof ri->medium, "%s", YAJL_GET_STRING(v));
+    v = yajl_tree_get(root, k_kind, yajl_t_string);
+    if (v) snprintf(ri->medium_kind, sizeof ri->medium_kind, "%s", YAJL_GET_STRING(v));
     yajl_val tl = yajl_tree_get(root, k_tl, yajl_t_array);
     if (tl)
         for (size_t i = 0; i < YAJL_GET_ARRAY(tl)->len && ri->nevents < 64; i++) {
@@ -302,6 +362,7 @@ static int apply_run_info(const char *dir, const movie_load_def *d, movie_source
     if (ok && ri->length_um > 0) s->length_um = ri->length_um;
     if (ok && !d->ventral_set && s->ventral == RENDER_VENTRAL_UNKNOWN) s->ventral = RENDER_VENTRAL_LEFT;
     if (ok && ri->scene[0]) snprintf(s->title, sizeof s->title, "simulated: %s", ri->scene);
+    if (ok && (ri->medium[0] || ri->medium_kind[0])) set_medium(s, ri->medium, ri->medium_kind);
     free(ri);
     return ok;
 }
@@ -313,6 +374,10 @@ int movie_source_load(const char *path, const movie_load_def *def, movie_source 
     if (wc_path_has_ext(path, ".scene") && !wc_path_is_dir(path)) {
         rc = load_scene(path, &d, s, err, errlen);
         if (rc == 0 && d.ventral_set) s->ventral = d.ventral;
+        if (rc == 0 && d.medium_set) {
+            s->medium = d.medium;
+            s->medium_name[0] = 0;
+        }
         return rc;
     }
     char file[4096];
@@ -347,6 +412,7 @@ int movie_source_load(const char *path, const movie_load_def *def, movie_source 
     }
     snprintf(s->path, sizeof s->path, "%s", file);
     if (d.ventral_set) s->ventral = d.ventral;
+    medium_from_metadata(s, rec.metadata_json);
     const char *base = wc_path_base(path);
     if (rundir && apply_run_info(path, &d, s) && s->title[0]) {
         /* titled by the run's summary.json */
@@ -356,6 +422,10 @@ int movie_source_load(const char *path, const movie_load_def *def, movie_source 
         snprintf(s->title, sizeof s->title, "%s (recorded)", rec.strain);
     } else {
         snprintf(s->title, sizeof s->title, "%s", base);
+    }
+    if (d.medium_set) { /* --medium */
+        s->medium = d.medium;
+        s->medium_name[0] = 0;
     }
     io_recording_free(&rec);
     return WC_OK;

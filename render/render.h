@@ -39,6 +39,16 @@ enum {
     RENDER_VENTRAL_RIGHT = -1   /* ventral on the right */
 };
 
+/* What a panel's worms move in: the background, the track and the shadow follow from it. */
+enum {
+    RENDER_MEDIUM_AGAR = 0,  /* crawling on an agar plate: grainy agar, the track as a groove,
+                                the drop shadow on the surface (the default) */
+    RENDER_MEDIUM_LIQUID = 1 /* swimming in a liquid (buffer, a viscous solution): a clear flat
+                                background (def.liquid_rgb, no grain), no track (a swimmer leaves
+                                no groove), a fainter, further shadow (the body is above the
+                                dish's floor, not on it) */
+};
+
 /* ---- context ------------------------------------------------------------------------------ */
 
 /* Image size, anti-aliasing, lighting and colours; fixed for the lifetime of a context. */
@@ -53,6 +63,7 @@ typedef struct render_def {
     double vignette;         /* soft light fall-off towards the panel corners, 0..1 */
     double groove_depth;     /* how strongly the track (groove) is shaded, 0..1 (0 = invisible) */
     uint8_t agar_rgb[3];     /* agar colour under the light */
+    uint8_t liquid_rgb[3];   /* liquid (RENDER_MEDIUM_LIQUID panels) colour under the light */
     uint8_t body_rgb[3];     /* worm body colour (before lighting) */
     uint8_t ventral_rgb[3];  /* colour the ventral side is tinted towards */
     uint8_t head_rgb[3];     /* head marker colour: drawn flat, unlit, exactly this value */
@@ -60,7 +71,7 @@ typedef struct render_def {
 } render_def;
 
 /* Defaults: 640x480, no MSAA (1-px outline fringes instead: MSAA costs ~3x on llvmpipe), light
- * from the upper left, soft shadow, beige agar with grain. */
+ * from the upper left, soft shadow, beige agar with grain, a pale grey-blue liquid. */
 render_def render_default_def(void);
 
 typedef struct render_ctx render_ctx; /* opaque: OSMesa context, framebuffers, shaders */
@@ -121,6 +132,7 @@ typedef struct render_panel {
     const char *label;                   /* behaviour label at the top right (NULL = none) */
     double plate_cx_um, plate_cy_um;     /* centre of the agar plate, um */
     double plate_radius_um;              /* plate radius, um; 0 = agar everywhere (no rim) */
+    int medium;                          /* RENDER_MEDIUM_* (0 = agar) */
     double scale_bar_um;                 /* scale bar length, um: 0 = automatic (1-2-5 series,
                                             about a fifth of the panel), < 0 = no scale bar */
 } render_panel;
@@ -134,8 +146,8 @@ typedef struct render_frame_desc {
 
 /* Defaults: one worm with head marker, no ventral tint, untinted. Arrays are left NULL. */
 render_worm render_default_worm(void);
-/* Defaults: one panel, camera at the origin 2000 um wide, no worms, automatic scale bar, no
- * time stamp (NaN). */
+/* Defaults: one panel, camera at the origin 2000 um wide, no worms, agar, automatic scale bar,
+ * no time stamp (NaN). */
 render_frame_desc render_default_frame(void);
 
 /* Where one render_frame call spent its time, milliseconds (wall clock). */

@@ -5,7 +5,8 @@
  *   1. agar: a grid of vertex colours fixed in lab coordinates (value noise at the grid points, so
  *      the grain moves with the plate under a follow camera), a soft vignette and a gentle gradient
  *      towards the light; optional plate rim. (Per-pixel noise in a fragment shader cost ~5 ms per
- *      640x480 frame on llvmpipe; the grid costs ~0.5 ms.)
+ *      640x480 frame on llvmpipe; the grid costs ~0.5 ms.) A liquid panel (RENDER_MEDIUM_LIQUID)
+ *      is the same grid without grain in def.liquid_rgb, and skips pass 2;
  *   2. grooves: the track strips shade the agar multiplicatively as a shallow trough lit from the
  *      key light; the stencil buffer makes overlapping strips shade each pixel only once;
  *   2b. annotation paths (flat coloured lines, e.g. observed vs predicted centroid path);
@@ -154,6 +155,9 @@ render_def render_default_def(void) {
     const uint8_t agar[3] = {222, 214, 192}, body[3] = {150, 136, 112}, ventral[3] = {120, 96, 84},
                   head[3] = {230, 77, 51}, text[3] = {24, 24, 24};
     memcpy(d.agar_rgb, agar, 3);
+    /* buffer in a dish under brightfield: cooler and lighter than the agar */
+    const uint8_t liquid[3] = {214, 224, 230};
+    memcpy(d.liquid_rgb, liquid, 3);
     memcpy(d.body_rgb, body, 3);
     memcpy(d.ventral_rgb, ventral, 3);
     memcpy(d.head_rgb, head, 3);
@@ -456,6 +460,10 @@ static int check_frame(const render_frame_desc *f, char *err, size_t errlen) {
         if (pan->nworms < 0 || pan->nworms > RENDER_MAX_WORMS) {
             return wc_fail(WC_EARG, err, errlen, "render: panel %d: %d worms (0..%d)", p, pan->nworms, RENDER_MAX_WORMS);
         }
+        if (pan->medium != RENDER_MEDIUM_AGAR && pan->medium != RENDER_MEDIUM_LIQUID) {
+            return wc_fail(WC_EARG, err, errlen, "render: panel %d: medium %d (RENDER_MEDIUM_AGAR or _LIQUID)", p,
+                           pan->medium);
+        }
     }
     return WC_OK;
 }
@@ -554,9 +562,12 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
          * every pixel. Alpha stays 0 through the agar and groove passes (the shadow uses it). */
         GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
         GL(glUseProgram)(ctx->prog[P_VCOL]);
-        const double agar[3] = {d->agar_rgb[0] / 255.0, d->agar_rgb[1] / 255.0, d->agar_rgb[2] / 255.0};
+        /* a liquid is the same lattice without grain in the liquid's colour */
+        const int liquid = pan->medium == RENDER_MEDIUM_LIQUID;
+        const uint8_t *bg = liquid ? d->liquid_rgb : d->agar_rgb;
+        const double agar[3] = {bg[0] / 255.0, bg[1] / 255.0, bg[2] / 255.0};
         render_mesh_clear(m);
-        render_mesh_agar(m, ox, oy, Wu, Hu, umpp, pw, agar, d->agar_grain, d->vignette, Ldir);
+        render_mesh_agar(m, ox, oy, Wu, Hu, umpp, pw, agar, liquid ? 0.0 : d->agar_grain, d->vignette, Ldir);
         draw_mesh(m, &tris);
         if (pan->plate_radius_um > 0) {
             render_mesh_clear(m);
@@ -571,8 +582,8 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
             }
         }
 
-        /* 2. grooves */
-        if (d->groove_depth > 0) {
+        /* 2. grooves (on agar only: a swimmer leaves no track) */
+        if (d->groove_depth > 0 && !liquid) {
             render_mesh_clear(m);
             for (int i = 0; i < pan->nworms; i++) {
                 const render_worm *w = &pan->worms[i];
@@ -619,12 +630,14 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
         if (d->shadow > 0 && pan->nworms > 0) {
             render_mesh_clear(m);
             for (int i = 0; i < pan->nworms; i++) {
-                double h = 0.8 * rmax[i]; /* height of the body's centre above the agar */
+                /* height of the body's centre above the surface the shadow falls on: on agar
+                 * the body lies on it; a swimmer is about a body diameter above the floor */
+                double h = (liquid ? 2.5 : 0.8) * rmax[i];
                 double dx = -L[0] / L[2] * h, dy = -L[1] / L[2] * h;
                 render_mesh_ribbon(m, &s->curve[i], dx, dy, 1.0, 0.45 * rmax[i] + 1.5 * umpp, 0);
             }
             GL(glUseProgram)(ctx->prog[P_SHADOW]);
-            u3(ctx->uni[P_SHADOW][U_A], d->shadow, 0.35, 0);
+            u3(ctx->uni[P_SHADOW][U_A], liquid ? 0.5 * d->shadow : d->shadow, 0.35, 0);
             GL(glColorMask)(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
             GL(glEnable)(GL_BLEND);
             GL(glBlendEquation)(GL_MAX);

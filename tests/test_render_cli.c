@@ -454,6 +454,90 @@ static void t_compare_keeps_labels(void **state) {
     }
 }
 
+/* The medium comes from the input: a scene's drag.medium, a run directory's summary.json, a
+ * WCON file's metadata "media"; --medium overrides it. A swimmer's frame is drawn in the
+ * liquid's colour (blue over red), a crawler's on agar (red over blue). */
+static void t_medium_from_input(void **state) {
+    (void)state;
+    /* names: rft/'s table, then the words of free-text WCON media */
+    assert_int_equal(movie_medium_of_name("buffer"), RENDER_MEDIUM_LIQUID);
+    assert_int_equal(movie_medium_of_name("viscous:1000"), RENDER_MEDIUM_LIQUID);
+    assert_int_equal(movie_medium_of_name("agar-2pct"), RENDER_MEDIUM_AGAR);
+    assert_int_equal(movie_medium_of_name("NGM agar plate"), RENDER_MEDIUM_AGAR);
+    assert_int_equal(movie_medium_of_name("M9"), RENDER_MEDIUM_LIQUID);
+    assert_int_equal(movie_medium_of_name("OP50 lawn"), -1);
+    assert_int_equal(movie_medium_of_name(""), -1);
+    const char *media[2] = {"buffer", "agar-2pct"};
+    const int want[2] = {RENDER_MEDIUM_LIQUID, RENDER_MEDIUM_AGAR};
+    for (int k = 0; k < 2; k++) {
+        char scene[4096], rundir[4096], png[4096], cmd[16800], text[256], args[8400], *msg = NULL;
+        snprintf(scene, sizeof scene, "%s", tu_tmppath("render_medium.scene"));
+        snprintf(rundir, sizeof rundir, "%s", tu_tmppath("render_medium_run"));
+        snprintf(png, sizeof png, "%s", tu_tmppath("render_medium.png"));
+        snprintf(text, sizeof text, "[scene]\nname = m\n[run]\nduration_s = 0.3\n[drag]\nmedium = %s\n", media[k]);
+        assert_int_equal(tu_write_file(scene, text, strlen(text)), 0);
+        movie_load_def ld = movie_load_default_def();
+        movie_source s;
+        char err[1024] = "";
+        /* the scene file itself */
+        assert_int_equal(movie_source_load(scene, &ld, &s, err, sizeof err), WC_OK);
+        assert_int_equal(s.medium, want[k]);
+        assert_string_equal(s.medium_name, media[k]);
+        movie_source_free(&s);
+        /* its run directory (summary.json), and the run's worm.wcon alone (metadata "media") */
+        rm_rf(rundir);
+        snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' -q 2>&1", tu_cli(), scene, rundir);
+        assert_int_equal(tu_run(cmd, NULL), 0);
+        assert_int_equal(movie_source_load(rundir, &ld, &s, err, sizeof err), WC_OK);
+        assert_int_equal(s.medium, want[k]);
+        movie_source_free(&s);
+        char wcon[4200];
+        snprintf(wcon, sizeof wcon, "%s/worm.wcon", rundir);
+        assert_int_equal(movie_source_load(wcon, &ld, &s, err, sizeof err), WC_OK);
+        assert_int_equal(s.medium, want[k]);
+        movie_source_free(&s);
+        /* overridden */
+        ld.medium_set = 1;
+        ld.medium = RENDER_MEDIUM_AGAR + RENDER_MEDIUM_LIQUID - want[k];
+        assert_int_equal(movie_source_load(rundir, &ld, &s, err, sizeof err), WC_OK);
+        assert_int_equal(s.medium, ld.medium);
+        movie_source_free(&s);
+        /* the rendered frame: the corner's colour, and the medium named on stderr */
+        snprintf(args, sizeof args, "'%s' -o '%s' --size 160x120", rundir, png);
+        assert_int_equal(run_render(args, &msg), 0);
+        assert_non_null(strstr(msg, k == 0 ? "in liquid (buffer)" : "on agar (agar-2pct)"));
+        free(msg);
+        int w = 0, h = 0;
+        unsigned char *img = read_png(png, &w, &h);
+        assert_non_null(img);
+        const unsigned char *c = img + ((size_t)(h / 2) * w + 4) * 3; /* left edge, mid height */
+        print_message("%s: background rgb %d %d %d\n", media[k], c[0], c[1], c[2]);
+        if (want[k] == RENDER_MEDIUM_LIQUID) assert_true(c[2] > c[0]);
+        else assert_true(c[0] > c[2]);
+        free(img);
+        snprintf(args, sizeof args, "'%s' -o '%s' --size 160x120 --medium %s", rundir, png, k == 0 ? "agar" : "liquid");
+        assert_int_equal(run_render(args, &msg), 0);
+        assert_non_null(strstr(msg, k == 0 ? "on agar," : "in liquid,"));
+        free(msg);
+        unlink(png);
+        rm_rf(rundir);
+        unlink(scene);
+    }
+    /* a scene naming no medium is drawn on agar */
+    char scene[4096], err[1024] = "";
+    snprintf(scene, sizeof scene, "%s", tu_tmppath("render_nomedium.scene"));
+    const char *text = "[scene]\nname = n\n[run]\nduration_s = 0.2\n[drag]\nmedium =\nalpha_t_Ns_m2 = 3.2\n";
+    assert_int_equal(tu_write_file(scene, text, strlen(text)), 0);
+    movie_load_def ld = movie_load_default_def();
+    movie_source s;
+    int rc = movie_source_load(scene, &ld, &s, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    assert_int_equal(s.medium, RENDER_MEDIUM_AGAR);
+    movie_source_free(&s);
+    unlink(scene);
+}
+
 static void t_help(void **state) {
     (void)state;
     char *msg = NULL;
@@ -470,7 +554,7 @@ int main(void) {
         cmocka_unit_test(t_mp4_frames),        cmocka_unit_test(t_recorded_worm),
         cmocka_unit_test(t_scene_input),       cmocka_unit_test(t_help),
         cmocka_unit_test(t_run_movie),        cmocka_unit_test(t_osmesa_missing),
-        cmocka_unit_test(t_compare_keeps_labels),
+        cmocka_unit_test(t_compare_keeps_labels), cmocka_unit_test(t_medium_from_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -279,6 +279,105 @@ static void t_changes_only_when_moving(void **state) {
     free(b);
 }
 
+/* Roughness of a background: RMS of the luma about a least-squares quadratic in x, along every
+ * 4th row of the top quarter (the vignette and the light's gradient are smooth and nearly
+ * quadratic along a row; the agar's grain is not). */
+static double roughness(const uint8_t *rgb) {
+    double ss = 0;
+    long n = 0;
+    for (int iy = 0; iy < H / 4; iy += 4) {
+        /* normal equations of y = a + b u + c u^2, u in [-1, 1] */
+        double S[5] = {0}, T[3] = {0};
+        for (int ix = 0; ix < W; ix++) {
+            double u = 2.0 * ix / (W - 1) - 1, v = luma(px_at(rgb, W, ix, iy)), p = 1;
+            for (int k = 0; k < 5; k++, p *= u) {
+                S[k] += p;
+                if (k < 3) T[k] += p * v;
+            }
+        }
+        double A[3][4] = {{S[0], S[1], S[2], T[0]}, {S[1], S[2], S[3], T[1]}, {S[2], S[3], S[4], T[2]}};
+        for (int c = 0; c < 3; c++)
+            for (int r = c + 1; r < 3; r++) {
+                double f = A[r][c] / A[c][c];
+                for (int k = c; k < 4; k++) A[r][k] -= f * A[c][k];
+            }
+        double q[3];
+        for (int r = 2; r >= 0; r--) {
+            q[r] = A[r][3];
+            for (int k = r + 1; k < 3; k++) q[r] -= A[r][k] * q[k];
+            q[r] /= A[r][r];
+        }
+        for (int ix = 0; ix < W; ix++) {
+            double u = 2.0 * ix / (W - 1) - 1, e = luma(px_at(rgb, W, ix, iy)) - (q[0] + q[1] * u + q[2] * u * u);
+            ss += e * e;
+            n++;
+        }
+    }
+    return sqrt(ss / n);
+}
+
+/* A liquid panel (a swimmer): no groove where the track runs, no grain, the liquid's colour;
+ * the same worm and track on agar shows both (so each check can fail). */
+static void t_liquid_medium(void **state) {
+    (void)state;
+    double x[NP], y[NP], tx[120], ty[120];
+    for (int i = 0; i < NP; i++) {
+        double u = (double)i / (NP - 1);
+        x[i] = -200 + 500 * u;
+        y[i] = 60 * sin(2 * 3.14159265358979 * u / 0.65);
+    }
+    for (int i = 0; i < 120; i++) { /* the head's way so far: from the left, below the worm */
+        tx[i] = -560 + 3.0 * i;
+        ty[i] = -150 + 40 * sin(i * 0.12);
+    }
+    uint8_t *img[2][2]; /* [liquid][with track] */
+    double rough[2];
+    for (int liq = 0; liq < 2; liq++) {
+        for (int tr = 0; tr < 2; tr++) {
+            render_frame_desc f = bare_frame();
+            render_panel *pan = &f.panels[0];
+            pan->medium = liq ? RENDER_MEDIUM_LIQUID : RENDER_MEDIUM_AGAR;
+            pan->nworms = 1;
+            pan->worms[0].npts = NP;
+            pan->worms[0].x = x;
+            pan->worms[0].y = y;
+            pan->worms[0].ntrack = tr ? 120 : 0;
+            pan->worms[0].track_x = tx;
+            pan->worms[0].track_y = ty;
+            img[liq][tr] = render_or_fail(g_ctx, &f);
+        }
+        render_frame_desc e = bare_frame(); /* background alone */
+        e.panels[0].medium = liq ? RENDER_MEDIUM_LIQUID : RENDER_MEDIUM_AGAR;
+        uint8_t *bg = render_or_fail(g_ctx, &e);
+        rough[liq] = roughness(bg);
+        /* colour of the panel's centre: beige agar (red > blue), grey-blue liquid (blue > red) */
+        const uint8_t *c = px_at(bg, W, W / 2, H / 2);
+        print_message("%s: background rgb %d %d %d, roughness %.3f\n", liq ? "liquid" : "agar", c[0], c[1], c[2],
+                      rough[liq]);
+        if (liq) assert_true(c[2] > c[0] + 5);
+        else assert_true(c[0] > c[2] + 5);
+        free(bg);
+    }
+    size_t n = (size_t)W * H * 3;
+    long groove_px = 0;
+    for (size_t i = 0; i < n; i += 3) groove_px += memcmp(img[0][0] + i, img[0][1] + i, 3) != 0;
+    print_message("agar: %ld px shaded by the track; liquid: %s\n", groove_px,
+                  memcmp(img[1][0], img[1][1], n) ? "differs" : "identical without it");
+    assert_true(groove_px > 200);                      /* on agar the groove shows */
+    assert_memory_equal(img[1][0], img[1][1], n);       /* in a liquid the track draws nothing */
+    assert_true(rough[0] > 1.0);                       /* agar has grain (luma levels) ... */
+    assert_true(rough[1] < 0.25 * rough[0]);           /* ... the liquid none */
+    for (int liq = 0; liq < 2; liq++)
+        for (int tr = 0; tr < 2; tr++) free(img[liq][tr]);
+    /* a medium the renderer does not know is an argument error */
+    render_frame_desc f = bare_frame();
+    f.panels[0].medium = 7;
+    uint8_t buf[W * H * 3];
+    char err[256] = "";
+    assert_int_equal(render_frame(g_ctx, &f, buf, sizeof buf, NULL, err, sizeof err), WC_EARG);
+    assert_non_null(strstr(err, "medium"));
+}
+
 /* Two separately created contexts give the same hash for the same input, and a different hash
  * for a (slightly) different input. A curved worm with a track, text and two panels exercises
  * every pass. */
@@ -493,6 +592,7 @@ int main(void) {
         cmocka_unit_test(t_straight_worm_is_symmetric),
         cmocka_unit_test(t_changes_only_when_moving),
         cmocka_unit_test(t_identical_input_identical_hash),
+        cmocka_unit_test(t_liquid_medium),
         cmocka_unit_test(t_side_by_side_panels),
         cmocka_unit_test(t_scale_bar_length),
         cmocka_unit_test(t_annotation_path),
