@@ -8,6 +8,8 @@ offscreen renderer) with NumPy arrays in and out:
     >>> w = rec.worms[0]                                 # w.x, w.y: (frames, points) um; w.t: s
     >>> fit = wormcrawl.fit(w)                           # {'K': ..., 'diverged': ..., ...}
     >>> p = wormcrawl.predict(w, ratio=7)                # p.pred_x, p.pred_y: um
+    >>> sim = wormcrawl.simulate("forward", ratio=10)    # sim.x, sim.y, sim.path, sim.summary
+    >>> wormcrawl.render(sim, "forward.mp4", compare=rec)
 
 Units are the library's: micrometres and seconds everywhere, whatever the file used. Arrays the
 library produces are NumPy views of its own memory (no copies); arrays you pass in are used in
@@ -23,6 +25,8 @@ import numpy as _np
 
 from . import _core
 from ._core import Error
+from ._core import (OK, EARG, EOPEN, EFORMAT, EVALUE, ENOMEM, EWRITE, ENOTFORMAT,  # noqa: F401
+                    ENOCONV, EUNSTABLE, EODE, EGL, EEXEC)
 
 __all__ = ["Error", "Recording", "Worm", "Prediction", "Simulation", "read", "predict", "fit",
            "simulate", "render", "scene_path", "__version__"]
@@ -191,20 +195,26 @@ def _one_worm(data, worm, frames, basis):
         for w in data.worms:
             if w.holds == "skeleton" and w.npts >= 2:
                 return w
-        raise _error(f"{data.path}: no worm with skeletons (ids: {', '.join(data.ids) or 'none'})", -6)
+        raise _error(f"{data.path}: no worm with skeletons (ids: {', '.join(data.ids) or 'none'})", EARG)
     raise TypeError(f"expected a Worm, a Simulation, a Recording or a file name, got {type(data).__name__}")
 
 
 def _error(message, code):
     e = Error(message)
     e.code = code
+    e.name = _CODE_NAMES.get(code, "E?")
     return e
+
+
+# the library's status codes (base/base.h): Error.code is one of these
+_CODE_NAMES = {getattr(_core, n): n for n in dir(_core) if n.isupper() and n[0] in "EO"
+               and isinstance(getattr(_core, n), int)}
 
 
 def _run(w, *, model, ratio, phi, method, max_gap, body_frame, robust):
     where = f"{w.source}: worm {w.id}" if w.source else f"worm {w.id}"
     if w.holds != "skeleton" or w.npts < 2:
-        raise _error(f"{where}: holds {w.holds} data only, no skeletons to predict from", -1)
+        raise _error(f"{where}: holds {w.holds} data only, no skeletons to predict from", EVALUE)
     fit_ratio = isinstance(ratio, str)
     if fit_ratio and ratio != "fit":
         raise ValueError(f"ratio: expected a number or 'fit', got {ratio!r}")
@@ -223,7 +233,7 @@ def _run(w, *, model, ratio, phi, method, max_gap, body_frame, robust):
                              phi=_math.nan if fit_phi else float(phi), fit_phi=fit_phi,
                              method=method, max_gap_s=float(max_gap), body_frame=bf, robust=robust)
     except Error as e:   # name the file and the worm, as every library message names its place
-        raise _error(f"{where}: {e}", getattr(e, "code", -1)) from None
+        raise _error(f"{where}: {e}", getattr(e, "code", EARG)) from None
 
 
 def predict(data, *, worm=None, model="linear", ratio=None, phi=1.0, method="brent", max_gap=1.0,
@@ -300,7 +310,7 @@ def scene_path(name):
         if _os.path.exists(p):
             return p
     have = sorted(f[:-6] for f in _os.listdir(d) if f.endswith(".scene")) if d and _os.path.isdir(d) else []
-    raise _error(f"{name}: no such scene file (bundled scenes: {', '.join(have) or 'none found'})", -1)
+    raise _error(f"{name}: no such scene file (bundled scenes: {', '.join(have) or 'none found'})", EOPEN)
 
 
 def _setting(key, value):
@@ -375,17 +385,27 @@ def _source(x):
         return ("sim", x._owner)
     if isinstance(x, Worm):
         if x.holds != "skeleton" or x.npts < 2:
-            raise _error(f"worm {x.id}: holds {x.holds} data only, nothing to draw", -1)
+            raise _error(f"worm {x.id}: holds {x.holds} data only, nothing to draw", EVALUE)
         return ("worm", {k: getattr(x, k) for k in ("t", "x", "y", "id", "length_um", "posture_only",
                                                      "fps", "ventral", "head")})
     if isinstance(x, Recording):
         for w in x.worms:
             if w.holds == "skeleton" and w.npts >= 2:
                 return _source(w)
-        raise _error(f"{x.path}: no worm with skeletons to draw", -1)
+        raise _error(f"{x.path}: no worm with skeletons to draw", EVALUE)
     if isinstance(x, (str, bytes, _os.PathLike)):
         return ("path", _os.fspath(x))
     raise TypeError(f"render: expected a Simulation, a Worm, a Recording or a file name, got {type(x).__name__}")
+
+
+def _write_path_csv(p, path):
+    """A Prediction as `wormcrawl predict -o` writes it (frame,t_s,obs_x_um,...; NaN empty)."""
+    def num(v):
+        return f"{v:.10g}" if v == v else ""
+    with open(path, "w") as f:
+        f.write("frame,t_s,obs_x_um,obs_y_um,pred_x_um,pred_y_um\n")
+        for row in zip(p.frame, p.t, p.obs_x, p.obs_y, p.pred_x, p.pred_y):
+            f.write(f"{row[0]}," + ",".join(num(float(v)) for v in row[1:]) + "\n")
 
 
 def _title(x):
@@ -408,12 +428,21 @@ def render(source, output, *, compare=None, paths=None, size=(640, 480), fps=30.
 
     source (and compare, drawn beside it or, overlay=True, over it): a Simulation, a Worm, a
     Recording, or a file name (a recording, a `wormcrawl run` directory or a .scene file).
-    paths: a `wormcrawl predict -o` CSV to overlay. size (px), fps (movie frames per s), speed
+    paths: a Prediction (of the same worm) or a `wormcrawl predict -o` CSV to overlay. size (px), fps (movie frames per s), speed
     (recording seconds per movie second), camera 'follow' or 'plate', view_um (follow camera's
     width, 0 = 2.2 body lengths), start/end (s, on the source's clock), crf (x264 quality),
     msaa (0, 2, 4, 8), worm (which worm of a multi-worm file). Returns the stats (frames,
     seconds, draw_ms, readback_ms). The same inputs give the same pixels."""
     w, h = size
+    if isinstance(paths, Prediction):
+        import tempfile
+        with tempfile.TemporaryDirectory(prefix="wormcrawl-") as d:
+            csv = _os.path.join(d, "path.csv")
+            _write_path_csv(paths, csv)
+            return render(source, output, compare=compare, paths=csv, size=size, fps=fps,
+                          speed=speed, camera=camera, view_um=view_um, overlay=overlay,
+                          start=start, end=end, crf=crf, msaa=msaa, title=title,
+                          compare_title=compare_title, worm=worm)
     if title is None:
         title = _title(source)
     if compare_title is None and compare is not None:
