@@ -22,7 +22,7 @@
 #include "io/io.h"
 #include "io/io_priv.h"
 
-#include <hdf5.h>
+#include "io/hdf5_api_priv.h" /* HDF5 through dlopen, opened below on first use */
 
 typedef struct {
     int32_t worm_index_joined;
@@ -226,6 +226,9 @@ done:
 int io_write_tierpsy_named(const io_recording *rec, const char *path, const char *name, char *err,
                            size_t errlen) {
     if (!rec || !path) return wc_fail(WC_EARG, err, errlen, "io_write_tierpsy: no recording or file name");
+    char lerr[512];
+    if (io_hdf5_load(lerr, sizeof lerr) != WC_OK)
+        return wc_error(WC_EOPEN, err, errlen, name ? name : path, NULL, "%s", lerr);
     io_hdf5_lock();
     H5E_auto2_t fn;
     void *data;
