@@ -26,11 +26,24 @@
     X(dBodySetMass) \
     X(dBodySetPosition) \
     X(dBodySetQuaternion) \
+    X(dCollide) \
+    X(dCreateCapsule) \
+    X(dGeomCapsuleSetParams) \
+    X(dGeomGetBody) \
+    X(dGeomGetData) \
+    X(dGeomSetBody) \
+    X(dGeomSetData) \
+    X(dGeomSetOffsetPosition) \
+    X(dGeomSetOffsetRotation) \
     X(dInitODE2) \
     X(dJointAttach) \
     X(dJointCreateAMotor) \
+    X(dJointCreateContact) \
     X(dJointCreateDBall) \
     X(dJointCreateLMotor) \
+    X(dJointGroupCreate) \
+    X(dJointGroupDestroy) \
+    X(dJointGroupEmpty) \
     X(dJointSetAMotorAxis) \
     X(dJointSetAMotorMode) \
     X(dJointSetAMotorNumAxes) \
@@ -43,6 +56,9 @@
     X(dMassSetParameters) \
     X(dMassSetZero) \
     X(dSetMessageHandler) \
+    X(dSimpleSpaceCreate) \
+    X(dSpaceCollide) \
+    X(dSpaceDestroy) \
     X(dThreadingAllocateSelfThreadedImplementation) \
     X(dThreadingFreeImplementation) \
     X(dThreadingImplementationGetFunctions) \
@@ -86,11 +102,24 @@ int sim_ode_load(char *err, size_t errlen);
 #define dBodySetMass (*sim_ode.dBodySetMass)
 #define dBodySetPosition (*sim_ode.dBodySetPosition)
 #define dBodySetQuaternion (*sim_ode.dBodySetQuaternion)
+#define dCollide (*sim_ode.dCollide)
+#define dCreateCapsule (*sim_ode.dCreateCapsule)
+#define dGeomCapsuleSetParams (*sim_ode.dGeomCapsuleSetParams)
+#define dGeomGetBody (*sim_ode.dGeomGetBody)
+#define dGeomGetData (*sim_ode.dGeomGetData)
+#define dGeomSetBody (*sim_ode.dGeomSetBody)
+#define dGeomSetData (*sim_ode.dGeomSetData)
+#define dGeomSetOffsetPosition (*sim_ode.dGeomSetOffsetPosition)
+#define dGeomSetOffsetRotation (*sim_ode.dGeomSetOffsetRotation)
 #define dInitODE2 (*sim_ode.dInitODE2)
 #define dJointAttach (*sim_ode.dJointAttach)
 #define dJointCreateAMotor (*sim_ode.dJointCreateAMotor)
+#define dJointCreateContact (*sim_ode.dJointCreateContact)
 #define dJointCreateDBall (*sim_ode.dJointCreateDBall)
 #define dJointCreateLMotor (*sim_ode.dJointCreateLMotor)
+#define dJointGroupCreate (*sim_ode.dJointGroupCreate)
+#define dJointGroupDestroy (*sim_ode.dJointGroupDestroy)
+#define dJointGroupEmpty (*sim_ode.dJointGroupEmpty)
 #define dJointSetAMotorAxis (*sim_ode.dJointSetAMotorAxis)
 #define dJointSetAMotorMode (*sim_ode.dJointSetAMotorMode)
 #define dJointSetAMotorNumAxes (*sim_ode.dJointSetAMotorNumAxes)
@@ -103,6 +132,9 @@ int sim_ode_load(char *err, size_t errlen);
 #define dMassSetParameters (*sim_ode.dMassSetParameters)
 #define dMassSetZero (*sim_ode.dMassSetZero)
 #define dSetMessageHandler (*sim_ode.dSetMessageHandler)
+#define dSimpleSpaceCreate (*sim_ode.dSimpleSpaceCreate)
+#define dSpaceCollide (*sim_ode.dSpaceCollide)
+#define dSpaceDestroy (*sim_ode.dSpaceDestroy)
 #define dThreadingAllocateSelfThreadedImplementation (*sim_ode.dThreadingAllocateSelfThreadedImplementation)
 #define dThreadingFreeImplementation (*sim_ode.dThreadingFreeImplementation)
 #define dThreadingImplementationGetFunctions (*sim_ode.dThreadingImplementationGetFunctions)
