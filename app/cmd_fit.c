@@ -8,9 +8,6 @@
 #include <strings.h>
 #include <unistd.h>
 
-#include <dirent.h>
-#include <glob.h>
-#include <sys/stat.h>
 
 #include <omp.h>
 
@@ -89,421 +86,89 @@ static const cli_cmd k_cmd = {
     "written) or the table could not be written, 2 bad usage.\n",
     1, -1, "missing FILE arguments", NULL};
 
-typedef struct fit_row {
-    char worm[64];
-    char strain[128];
-    int frames;
-    double K, fit_error, obs, pred;
-    int diverged;
-    double K_robust;
-    int diverged_robust;
-    double d_k7, d_noslip; /* predicted distance (um) at K = 7 and at no slip (--plot-distances) */
-    char err[512]; /* "" = ok */
-} fit_row;
-
-typedef struct file_result {
-    fit_row *rows;
-    int nrows;
-} file_result;
-
-static fit_row *add_row(file_result *fr) {
-    fit_row *n = realloc(fr->rows, sizeof(fit_row) * (size_t)(fr->nrows + 1));
-    if (!n) return NULL;
-    fr->rows = n;
-    fit_row *r = &fr->rows[fr->nrows++];
-    memset(r, 0, sizeof *r);
-    r->K = r->fit_error = r->obs = r->pred = r->K_robust = r->d_k7 = r->d_noslip = NAN;
-    return r;
-}
-
-static void one_line(char *s) {
-    for (; *s; s++)
-        if (*s == '\n' || *s == '\r') *s = ' ';
-}
-
-/* Fit every worm of one file. Never fails as a whole: problems become error rows. */
-/* Distance (um) of the path predicted for tr at a fixed drag ratio K; NaN on failure. */
-static double distance_at(const rft_track *tr, const rft_predict_def *fitdef, int posture_only, double K) {
-    rft_predict_def d = *fitdef;
-    d.fit_ratio = 0;
-    d.ratio = K;
-    rft_prediction p;
-    memset(&p, 0, sizeof p);
-    char e[64];
-    double v = rft_predict(tr, &d, posture_only, &p, e, sizeof e) == WC_OK ? p.pred_distance_um : NAN;
-    rft_prediction_free(&p);
-    return v;
-}
-
-/* Fit every worm of one file. Never fails as a whole: problems become error rows. dist = 1:
- * also the distances at K = 7 and at no slip (Fig. 2B). */
-static void fit_file(const char *path, const cli_rft_opts *o, int robust, int dist, file_result *fr) {
-    io_recording rec;
-    char err[512] = "";
-    int rc;
-    memset(&rec, 0, sizeof rec);
-    rc = cli_read(path, o, &rec, err, sizeof err); /* io serialises HDF5 / matio itself */
-    if (rc != WC_OK || rec.nworms < 1) {
-        fit_row *r = add_row(fr);
-        if (r) {
-            snprintf(r->worm, sizeof r->worm, "%s", o->worm ? o->worm : "");
-            if (rc == WC_OK) snprintf(err, sizeof err, "%s: no worms in the file", path);
-            snprintf(r->err, sizeof r->err, "%s", err[0] ? err : "cannot read the file");
-            one_line(r->err);
-        }
-        io_recording_free(&rec);
-        return;
-    }
-    for (int i = 0; i < rec.nworms; i++) {
-        const io_worm *w = &rec.worms[i];
-        fit_row *r = add_row(fr);
-        if (!r) break;
-        snprintf(r->worm, sizeof r->worm, "%s", w->id);
-        snprintf(r->strain, sizeof r->strain, "%s", rec.strain);
-        rft_track tr;
-        if (cli_worm_track(path, w, o, &tr, r->err, sizeof r->err) != 0) {
-            one_line(r->err);
-            continue;
-        }
-        rft_predict_def d = rft_predict_default_def();
-        d.model = RFT_MODEL_LINEAR;
-        d.fit_ratio = 1;
-        d.fit_phi = 0;
-        d.fit.method = (rft_fit_method)o->method;
-        d.body_frame = o->body_frame;
-        rft_prediction p;
-        memset(&p, 0, sizeof p);
-        char rerr[400] = "";
-        if (rft_predict(&tr, &d, w->posture_only, &p, rerr, sizeof rerr) != WC_OK) {
-            snprintf(r->err, sizeof r->err, "%s: worm %s: %s", path, w->id,
-                     rerr[0] ? rerr : "prediction failed");
-            one_line(r->err);
-        } else {
-            r->frames = p.nrows;
-            r->K = p.ratio;
-            r->diverged = p.diverged;
-            r->fit_error = p.fit_error;
-            r->obs = w->posture_only ? NAN : p.obs_distance_um;
-            r->pred = p.pred_distance_um;
-            if (dist) {
-                r->d_k7 = distance_at(&tr, &d, w->posture_only, 7.0);
-                r->d_noslip = distance_at(&tr, &d, w->posture_only, d.fit.kmax); /* K = 1e6 */
-            }
-            if (robust) {
-                rft_fit_result rr;
-                if (rft_fit_linear_robust(&tr, NULL, &d.fit, &rr) == WC_OK) {
-                    r->K_robust = rr.value;
-                    r->diverged_robust = rr.diverged;
-                } else {
-                    snprintf(r->err, sizeof r->err, "%s: worm %s: the robust fit failed", path, w->id);
-                }
-            }
-        }
-        rft_prediction_free(&p);
-        rft_track_free(&tr);
-    }
-    io_recording_free(&rec);
-}
-
-
-/* The rows of one file as CSV text (malloc'd, every row ends in "\n"). */
-static char *render_rows(const char *path, const file_result *fr, int robust, int dist) {
-    char *buf = NULL;
-    size_t n = 0;
-    FILE *f = open_memstream(&buf, &n);
-    if (!f) return NULL;
-    for (int k = 0; k < fr->nrows; k++) {
-        const fit_row *r = &fr->rows[k];
-        int ok = r->err[0] == 0;
-        cli_csv_field(f, path);
-        fputc(',', f);
-        cli_csv_field(f, r->worm);
-        fputc(',', f);
-        cli_csv_field(f, r->strain);
-        fputc(',', f);
-        if (ok) fprintf(f, "%d", r->frames);
-        fputc(',', f);
-        cli_csv_num(f, r->K);
-        fputc(',', f);
-        if (ok) fprintf(f, "%d", r->diverged);
-        fputc(',', f);
-        cli_csv_num(f, r->fit_error);
-        fputc(',', f);
-        cli_csv_num(f, r->obs);
-        fputc(',', f);
-        cli_csv_num(f, r->pred);
-        fputc(',', f);
-        cli_csv_field(f, r->err);
-        if (robust) {
-            fputc(',', f);
-            cli_csv_num(f, r->K_robust);
-            fputc(',', f);
-            if (ok) fprintf(f, "%d", r->diverged_robust);
-        }
-        if (dist) {
-            fputc(',', f);
-            cli_csv_num(f, r->d_k7);
-            fputc(',', f);
-            cli_csv_num(f, r->d_noslip);
-        }
-        fputc('\n', f);
-    }
-    if (fr->nrows == 0) { /* allocation failure */
-        cli_csv_field(f, path);
-        fputs(",,,,,,,,,out of memory", f);
-        if (robust) fputs(",,", f);
-        if (dist) fputs(",,", f);
-        fputc('\n', f);
-    }
-    fclose(f);
-    return buf;
-}
-
-/* ---- inputs ------------------------------------------------------------------------------- */
-
-typedef struct path_list {
-    char **v;
-    int n, cap;
-} path_list;
-
-static int pl_add(path_list *l, const char *s) {
-    if (l->n == l->cap) {
-        int cap = l->cap ? 2 * l->cap : 64;
-        char **nv = realloc(l->v, sizeof(char *) * (size_t)cap);
-        if (!nv) return -1;
-        l->v = nv;
-        l->cap = cap;
-    }
-    if (!(l->v[l->n] = strdup(s))) return -1;
-    l->n++;
-    return 0;
-}
-
-static void pl_free(path_list *l) {
-    for (int i = 0; i < l->n; i++) free(l->v[i]);
-    free(l->v);
-    memset(l, 0, sizeof *l);
-}
-
-static int recording_name(const char *name) {
-    static const char *ext[] = {".wcon", ".zip", ".mat", ".hdf5", ".h5", ".csv", ".npy", ".json", NULL};
-    size_t n = strlen(name);
-    for (const char **e = ext; *e; e++) {
-        size_t m = strlen(*e);
-        if (n > m && strcasecmp(name + n - m, *e) == 0) return 1;
-    }
-    return 0;
-}
-
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
-/* Add a directory's recordings, recursively, in byte order of names. */
-static int add_dir(path_list *l, const char *dir, int depth) {
-    if (depth > 64) return 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    path_list names = {0};
-    struct dirent *e;
-    int rc = 0;
-    while ((e = readdir(d)))
-        if (e->d_name[0] != '.' && pl_add(&names, e->d_name)) rc = -1;
-    closedir(d);
-    qsort(names.v, (size_t)names.n, sizeof(char *), cmp_str);
-    for (int i = 0; i < names.n && rc == 0; i++) {
-        size_t len = strlen(dir) + strlen(names.v[i]) + 2;
-        char *p = malloc(len);
-        if (!p) {
-            rc = -1;
-            break;
-        }
-        snprintf(p, len, "%s%s%s", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", names.v[i]);
-        struct stat st;
-        if (stat(p, &st) == 0) {
-            if (S_ISDIR(st.st_mode)) rc = add_dir(l, p, depth + 1);
-            else if (S_ISREG(st.st_mode) && recording_name(names.v[i])) rc = pl_add(l, p);
-        }
-        free(p);
-    }
-    pl_free(&names);
-    return rc;
-}
-
-static int expand_input(path_list *l, const char *in) {
-    struct stat st;
-    if (stat(in, &st) == 0) {
-        if (S_ISDIR(st.st_mode)) return add_dir(l, in, 0);
-        return pl_add(l, in);
-    }
-    if (strpbrk(in, "*?[")) {
-        glob_t g;
-        memset(&g, 0, sizeof g);
-        int rc = glob(in, 0, NULL, &g);
-        if (rc == 0) {
-            int r = 0;
-            for (size_t i = 0; i < g.gl_pathc && r == 0; i++) {
-                if (stat(g.gl_pathv[i], &st) == 0 && S_ISDIR(st.st_mode)) r = add_dir(l, g.gl_pathv[i], 0);
-                else r = pl_add(l, g.gl_pathv[i]);
-            }
-            globfree(&g);
-            return r;
-        }
-        globfree(&g);
-    }
-    return pl_add(l, in); /* missing: becomes an error row */
-}
-
-static uint64_t task_hash(const char *path, const cli_rft_opts *o, int robust, int dist) {
-    char opts[1024];
-    snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, o->worm ? o->worm : "",
-             o->max_frames, o->basis ? o->basis : "", o->max_gap_s, (int)o->method, o->body_frame, robust);
-    uint64_t h = batch_hash_str(BATCH_HASH_INIT, opts);
-    if (dist) h = batch_hash_str(h, "|distances K=7,no slip");
-    h = batch_hash_str(h, path);
-    if (batch_hash_file(path, &h) != 0) h = batch_hash_str(h, "(unreadable)");
-    if (o->basis && batch_hash_file(o->basis, &h) != 0) h = batch_hash_str(h, "(no basis)");
-    return h;
-}
-
-/* The Fig.-2B plot from the table's text: one point per fitted row (columns K, diverged,
- * pred_distance_um, pred_distance_K7_um, pred_distance_noslip_um). 0 or -1 (reported). */
-static int distance_plot(const char *tab, const char *png) {
+/* Errors of the table's rows on stderr, in input order; 1 when there were any. */
+static int report_errors(const char *tab) {
     const char *p = tab;
     char **f = NULL;
-    int nh = batch_csv_record(&p, &f);
-    int cK = -1, cdv = -1, cb = -1, c7 = -1, cns = -1;
-    for (int k = 0; k < nh; k++) {
-        if (!strcmp(f[k], "K")) cK = k;
-        else if (!strcmp(f[k], "diverged")) cdv = k;
-        else if (!strcmp(f[k], "pred_distance_um")) cb = k;
-        else if (!strcmp(f[k], "pred_distance_K7_um")) c7 = k;
-        else if (!strcmp(f[k], "pred_distance_noslip_um")) cns = k;
-    }
+    int nh = batch_csv_record(&p, &f), ce = -1, any = 0;
+    for (int k = 0; k < nh; k++)
+        if (!strcmp(f[k], "error")) ce = k;
     batch_csv_free(f, nh);
-    if (cK < 0 || cdv < 0 || cb < 0 || c7 < 0 || cns < 0) return -1;
-    int need = cK > cdv ? cK : cdv;
-    need = need > cb ? need : cb;
-    need = need > c7 ? need : c7;
-    need = need > cns ? need : cns;
-    plot_dist_point *pt = NULL;
-    int n = 0, nf, rc = 0;
+    int nf;
     while ((nf = batch_csv_record(&p, &f)) > 0) {
-        if (nf > need && f[cK][0] && f[cb][0]) {
-            double best = strtod(f[cb], NULL);
-            plot_dist_point q = {strtod(f[cK], NULL), f[c7][0] ? strtod(f[c7], NULL) / best : NAN,
-                                 f[cns][0] ? strtod(f[cns], NULL) / best : NAN, atoi(f[cdv])};
-            plot_dist_point *g = realloc(pt, sizeof *pt * (size_t)(n + 1));
-            if (!g) rc = -1;
-            else (pt = g)[n++] = q;
+        if (ce >= 0 && nf > ce && f[ce][0]) {
+            fprintf(stderr, "%s\n", f[ce]);
+            any = 1;
         }
         batch_csv_free(f, nf);
     }
+    return any;
+}
+
+/* The table atomically, then the per-strain summary (printed, and its table and plot) and the
+ * distance plot. 0, or -1 (printed). */
+static int write_outputs(const fit_opts *fo, const predict_fit_def *d, const char *tab, size_t tablen) {
     char err[1024] = "";
     io_atomic a;
-    if (rc == 0 && io_atomic_open(&a, png, err, sizeof err) == WC_OK) {
-        if (plot_distances_png(pt, n, "distance travelled relative to the best fit", a.f, err, sizeof err) != 0) {
-            io_atomic_abort(&a);
-            rc = -1;
-        } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
+    if (io_atomic_open(&a, fo->out, err, sizeof err) != WC_OK) {
+        fprintf(stderr, "%s\n", err);
+        return -1;
+    }
+    if (fwrite(tab, 1, tablen, a.f) != tablen || ferror(a.f)) {
+        fprintf(stderr, "%s: write failed\n", fo->out);
+        io_atomic_abort(&a);
+        return -1;
+    }
+    if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
+        fprintf(stderr, "%s\n", err);
+        return -1;
+    }
+    int rc = 0;
+    batch_strain *st = NULL;
+    int ns = batch_table_strains(tab, &st); /* from the table's own text (the same for a merged table) */
+    if (ns >= 0) {
+        batch_strain_print(strcmp(fo->out, "-") == 0 ? stderr : stdout, st, ns);
+        if (batch_strain_files(st, ns, fo->stable, fo->plot, err, sizeof err) != 0) {
+            fprintf(stderr, "%s\n", err);
             rc = -1;
         }
-    } else {
+    }
+    free(st);
+    if (d->distances && batch_fit_distance_plot(tab, fo->dplot, err, sizeof err) != 0) {
+        fprintf(stderr, "%s\n", err);
         rc = -1;
     }
-    if (rc) fprintf(stderr, "%s\n", err[0] ? err : "wormcrawl fit: --plot-distances: out of memory");
-    free(pt);
     return rc;
 }
 
-int cmd_fit(int argc, char **argv) {
-    fit_opts fo;
-    memset(&fo, 0, sizeof fo);
-    fo.r = cli_rft_opts_default();
-    cli_args args;
-    int prc = cli_parse(&k_cmd, argc, argv, &fo, &args);
-    if (prc >= 0) return prc;
-    const cli_rft_opts o = fo.r;
-    const char *out = fo.out, *stable = fo.stable, *plot = fo.plot, *dplot = fo.dplot;
-    const int jobs_opt = fo.jobs, robust = fo.robust, resume = fo.resume, verbose = fo.verbose;
-    const batch_shard shard = fo.shard;
-    path_list files = {0};
-    char **inputs = args.pos;
-    int ninputs = args.npos;
-    if (!out) {
-        cli_args_free(&args);
-        return cli_usage_error(CMD, "-o: the output table is required");
-    }
-    if (resume && strcmp(out, "-") == 0) {
-        cli_args_free(&args);
-        return cli_usage_error(CMD, "--resume needs a table file, not '-'");
-    }
-    for (int i = 0; i < ninputs; i++)
-        if (expand_input(&files, inputs[i]) != 0) {
-            fprintf(stderr, "wormcrawl fit: out of memory\n");
-            pl_free(&files);
-            cli_args_free(&args);
-            return CLI_EXIT_RUNTIME;
-        }
-    cli_args_free(&args);
-    inputs = NULL;
-    if (files.n == 0) {
-        fprintf(stderr, "wormcrawl fit: no recordings found in the inputs\n");
-        pl_free(&files);
-        return CLI_EXIT_RUNTIME;
-    }
-
-    const int nfiles = files.n;
-    int *mine = malloc(sizeof(int) * (size_t)nfiles);
-    char **text = calloc((size_t)nfiles, sizeof(char *));
-    uint64_t *hash = calloc((size_t)nfiles, sizeof(uint64_t));
-    int nmine = 0;
-    if (!mine || !text || !hash) {
-        fprintf(stderr, "wormcrawl fit: out of memory\n");
-        free(mine);
-        free(text);
-        free(hash);
-        pl_free(&files);
-        return CLI_EXIT_RUNTIME;
-    }
-    for (int i = 0; i < nfiles; i++)
-        if (batch_shard_has(&shard, i)) mine[nmine++] = i;
-
-    /* the journal: OUT.done */
+/* The tasks of this shard: resumed from the journal or fitted, in parallel. */
+static void run_tasks(const fit_opts *fo, const predict_fit_def *d, const batch_paths *files, const int *mine,
+                      int nmine, char **text) {
     batch_journal jr;
-    memset(&jr, 0, sizeof jr);
     FILE *jf = NULL;
-    char jpath[4200];
-    snprintf(jpath, sizeof jpath, "%s.done", out);
-    if (strcmp(out, "-") != 0) {
-        if (resume) batch_journal_load(jpath, &jr);
-        jf = fopen(jpath, "wb");
-        for (int r = 0; jf && r < jr.n; r++) batch_journal_append(jf, jr.hash[r], jr.text[r]);
-        if (!jf) fprintf(stderr, "wormcrawl fit: %s: cannot write the journal (no --resume later)\n", jpath);
-    }
-    int jobs = jobs_opt;
+    char note[4400] = "";
+    if (batch_journal_begin(fo->out, fo->resume, &jr, &jf, note, sizeof note) != 0) batch_journal_free(&jr);
+    if (note[0]) fprintf(stderr, "wormcrawl fit: %s\n", note);
+    int jobs = fo->jobs;
     if (jobs <= 0) jobs = omp_get_num_procs();
     if (jobs > nmine) jobs = nmine > 0 ? nmine : 1;
     const int tty = isatty(2);
     int done = 0, nrun = 0, nresumed = 0;
 #pragma omp parallel for schedule(dynamic) num_threads(jobs) reduction(+ : nrun, nresumed)
     for (int j = 0; j < nmine; j++) {
-        const char *path = files.v[mine[j]];
-        if (jf || resume) hash[j] = task_hash(path, &o, robust, dplot != NULL);
-        const char *t = resume ? batch_journal_find(&jr, hash[j]) : NULL;
+        const char *path = files->v[mine[j]];
+        uint64_t hash = jf || fo->resume ? batch_fit_hash(path, d) : 0;
+        const char *t = fo->resume ? batch_journal_find(&jr, hash) : NULL;
         if (t) {
             text[j] = strdup(t);
             nresumed++;
         } else {
-            file_result fr = {NULL, 0};
-            fit_file(path, &o, robust, dplot != NULL, &fr); /* one recording in memory per thread */
-            text[j] = render_rows(path, &fr, robust, dplot != NULL);
-            int failed = fr.nrows == 0;
-            for (int k = 0; k < fr.nrows; k++)
-                if (fr.rows[k].err[0]) failed = 1;
-            free(fr.rows);
+            int failed;
+            text[j] = batch_fit_task(path, d, &failed); /* one recording in memory per thread */
             nrun++;
             if (jf && text[j] && !failed) {
 #pragma omp critical(fit_journal)
-                batch_journal_append(jf, hash[j], text[j]);
+                batch_journal_append(jf, hash, text[j]);
             }
         }
         if (tty) {
@@ -518,86 +183,66 @@ int cmd_fit(int argc, char **argv) {
     if (tty) fputc('\n', stderr);
     if (jf) fclose(jf);
     batch_journal_free(&jr);
-    if (verbose)
-        fprintf(stderr, "wormcrawl fit: %d files, %d in this shard: %d run, %d resumed from %s\n", nfiles, nmine,
-                nrun, nresumed, jpath);
+    if (fo->verbose)
+        fprintf(stderr, "wormcrawl fit: %d files, %d in this shard: %d run, %d resumed from %s.done\n", files->n, nmine,
+                nrun, nresumed, fo->out);
+}
 
-    /* the table, in memory first (a few hundred bytes per recording) */
-    char *tab = NULL;
-    size_t tablen = 0;
-    FILE *m = open_memstream(&tab, &tablen);
-    int status = CLI_EXIT_OK;
-    if (!m) {
+int cmd_fit(int argc, char **argv) {
+    fit_opts fo;
+    memset(&fo, 0, sizeof fo);
+    fo.r = cli_rft_opts_default();
+    cli_args args;
+    int prc = cli_parse(&k_cmd, argc, argv, &fo, &args);
+    if (prc >= 0) return prc;
+    if (!fo.out || (fo.resume && strcmp(fo.out, "-") == 0)) {
+        cli_args_free(&args);
+        return cli_usage_error(CMD, !fo.out ? "-o: the output table is required" : "--resume needs a table file, not '-'");
+    }
+    predict_fit_def d = predict_fit_default_def();
+    d.read.worm = fo.r.worm;
+    d.read.max_frames = fo.r.max_frames;
+    d.read.eigen_basis = fo.r.basis;
+    d.max_gap_s = fo.r.max_gap_s;
+    d.method = (rft_fit_method)fo.r.method;
+    d.body_frame = fo.r.body_frame;
+    d.robust = fo.robust;
+    d.distances = fo.dplot != NULL;
+    batch_paths files;
+    int rc = batch_fit_inputs((const char *const *)args.pos, args.npos, &files);
+    cli_args_free(&args);
+    if (rc != WC_OK) {
         fprintf(stderr, "wormcrawl fit: out of memory\n");
-        status = CLI_EXIT_RUNTIME;
-        goto free_all;
+        return CLI_EXIT_RUNTIME;
     }
-    fputs(shard.n > 0 ? "task," : "", m);
-    fputs("file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error", m);
-    fputs(robust ? ",K_robust,diverged_robust" : "", m);
-    fputs(dplot ? ",pred_distance_K7_um,pred_distance_noslip_um\n" : "\n", m);
-    for (int j = 0; j < nmine; j++) {
-        const char *t = text[j] ? text[j] : "out of memory\n";
-        while (*t) {
-            const char *nl = strchr(t, '\n');
-            size_t len = nl ? (size_t)(nl - t) + 1 : strlen(t);
-            if (shard.n > 0) fprintf(m, "%d/%d,", mine[j], nfiles);
-            fwrite(t, 1, len, m);
-            t += len;
-        }
+    if (files.n == 0) {
+        fprintf(stderr, "wormcrawl fit: no recordings found in the inputs\n");
+        batch_paths_free(&files);
+        return CLI_EXIT_RUNTIME;
     }
-    fclose(m);
-    /* errors on stderr, in input order */
-    {
-        batch_strain *st = NULL;
-        const char *p = tab;
-        char **f = NULL;
-        int nh = batch_csv_record(&p, &f), ce = -1;
-        for (int k = 0; k < nh; k++)
-            if (!strcmp(f[k], "error")) ce = k;
-        batch_csv_free(f, nh);
-        int nf;
-        while ((nf = batch_csv_record(&p, &f)) > 0) {
-            if (ce >= 0 && nf > ce && f[ce][0]) {
-                fprintf(stderr, "%s\n", f[ce]);
-                status = CLI_EXIT_RUNTIME;
-            }
-            batch_csv_free(f, nf);
-        }
-        char err[1024] = "";
-        io_atomic a;
-        if (io_atomic_open(&a, out, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = CLI_EXIT_RUNTIME;
-        } else if (fwrite(tab, 1, tablen, a.f) != tablen || ferror(a.f)) {
-            fprintf(stderr, "%s: write failed\n", out);
-            io_atomic_abort(&a);
-            status = CLI_EXIT_RUNTIME;
-        } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = CLI_EXIT_RUNTIME;
-        } else {
-            /* the summary from the table's own text (the same for a merged table) */
-            const char *body = tab;
-            int ns = batch_table_strains(body, &st);
-            if (ns >= 0) {
-                batch_strain_print(strcmp(out, "-") == 0 ? stderr : stdout, st, ns);
-                char serr[1024] = "";
-                if (batch_strain_files(st, ns, stable, plot, serr, sizeof serr) != 0) {
-                    fprintf(stderr, "%s\n", serr);
-                    status = CLI_EXIT_RUNTIME;
-                }
-            }
-            free(st);
-            if (dplot && distance_plot(tab, dplot) != 0) status = CLI_EXIT_RUNTIME;
-        }
+    int *mine = malloc(sizeof(int) * (size_t)files.n), nmine = 0;
+    char **text = calloc((size_t)files.n, sizeof(char *)), *tab = NULL;
+    size_t tablen = 0;
+    int status = CLI_EXIT_RUNTIME;
+    if (!mine || !text) {
+        fprintf(stderr, "wormcrawl fit: out of memory\n");
+        goto done;
     }
-free_all:
+    for (int i = 0; i < files.n; i++)
+        if (batch_shard_has(&fo.shard, i)) mine[nmine++] = i;
+    run_tasks(&fo, &d, &files, mine, nmine, text);
+    /* the table, in memory first (a few hundred bytes per recording) */
+    if (batch_fit_table(&d, text, mine, nmine, files.n, fo.shard.n > 0, &tab, &tablen) != WC_OK) {
+        fprintf(stderr, "wormcrawl fit: out of memory\n");
+        goto done;
+    }
+    int failed = report_errors(tab);
+    if (write_outputs(&fo, &d, tab, tablen) == 0 && !failed) status = CLI_EXIT_OK;
+done:
     free(tab);
-    for (int j = 0; j < nfiles; j++) free(text[j]);
+    for (int j = 0; text && j < files.n; j++) free(text[j]);
     free(text);
     free(mine);
-    free(hash);
-    pl_free(&files);
+    batch_paths_free(&files);
     return status;
 }

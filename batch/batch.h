@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "predict/predict.h"
 #include "scenes/scene.h"
 
 #ifdef __cplusplus
@@ -101,6 +102,35 @@ double batch_ratio_for_viscosity(const sim_drag_def *d, double mu);
  * (note: why Fang-Yen's media are missing, or ""). 0, or -1 with err. */
 int batch_sweep_plot(const char *path, const scene *base, const scene_grid *g, const long *tasks, int n,
                      char **rows, char *note, size_t notelen, char *err, size_t errlen);
+
+/* ---- fit tasks ------------------------------------------------------------------------------------
+ * A fit's table: [task,] then predict_fit_header's columns; one task per recording, its rows (a
+ * row per worm) in input order. */
+
+/* A list of paths (malloc'd strings). */
+typedef struct batch_paths {
+    char **v;
+    int n, cap;
+} batch_paths;
+
+/* The recordings named by inputs: a file as it is (a missing one too: it becomes an error row),
+ * a directory searched recursively in byte order of names for files a reader takes by extension
+ * (hidden entries skipped), a glob pattern expanded in name order. WC_OK or WC_ENOMEM. */
+int batch_fit_inputs(const char *const *inputs, int n, batch_paths *out);
+void batch_paths_free(batch_paths *l);
+/* The journal key of a task: the program version, the options, the file's name and bytes (and
+ * the eigenworm basis's bytes). */
+uint64_t batch_fit_hash(const char *path, const predict_fit_def *d);
+/* Fit one recording (predict_fit_file) and return its table lines (malloc'd, without the task
+ * column); *failed = 1 when a row holds an error. NULL when out of memory. */
+char *batch_fit_task(const char *path, const predict_fit_def *d, int *failed);
+/* The whole table: the header and the lines of tasks ids[0..n-1] (texts[j]; NULL = an
+ * out-of-memory row) with "i/nfiles," in front when sharded. *out malloc'd. */
+int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int n, int nfiles, int sharded,
+                    char **out, size_t *len);
+/* The Fig.-2B figure (plot_distances_png) from a fit table's text with the distance columns,
+ * written atomically to png. */
+int batch_fit_distance_plot(const char *table, const char *png, char *err, size_t errlen);
 
 /* ---- merging shard tables ----------------------------------------------------------------------- */
 
