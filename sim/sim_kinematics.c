@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "sim/sim_kin_priv.h"
+#include "sim/sim_priv.h" /* simx_seg_seg */
 
 #define NFREQ_PTS 9    /* body points used for the frequency search */
 #define SEG_MAX_S 30.0 /* recordings longer than this are cut for the spectrum */
@@ -41,6 +42,7 @@ sim_kin_def sim_kinematics_default_def(void) {
     d.tail_region_L = 0.2;
     d.max_gap_s = 1.0;
     d.contact_L = 0.05;
+    d.radius_um = 40.0;
     return d;
 }
 
@@ -186,6 +188,43 @@ static double integrate_pl(const double *tt, const double *v, int n, double a, d
     return sum;
 }
 
+/* ---- self-overlap ------------------------------------------------------------------------- */
+
+/* the body's radius at u in [0, 1] for a largest radius rmax (sim_model.c's taper) */
+static double body_radius(double u, double rmax) {
+    double x = fabs(2.0 * u - 1.0);
+    return fmax(rmax * sqrt(fmax(0.0, 1.0 - x * x * x * x)), 0.1 * rmax);
+}
+
+double sim_skeleton_overlap(const double *x, const double *y, int npts, double radius_um) {
+    if (npts < 4 || !(radius_um > 0)) return NAN;
+    double *s = malloc(sizeof(double) * (size_t)npts);
+    if (!s) return NAN;
+    s[0] = 0;
+    for (int i = 1; i < npts; i++) s[i] = s[i - 1] + hypot(x[i] - x[i - 1], y[i] - y[i - 1]);
+    double L = s[npts - 1], worst = -INFINITY;
+    if (!(L > 0)) {
+        free(s);
+        return NAN;
+    }
+    for (int i = 0; i + 1 < npts; i++) {
+        double p0[2] = {x[i], y[i]}, p1[2] = {x[i + 1], y[i + 1]};
+        double ra0 = body_radius(s[i] / L, radius_um), ra1 = body_radius(s[i + 1] / L, radius_um);
+        for (int j = i + 2; j + 1 < npts; j++) {
+            double rb0 = body_radius(s[j] / L, radius_um), rb1 = body_radius(s[j + 1] / L, radius_um);
+            /* parts nearer along the body than the tightest hairpin, pi (r1 + r2)/2 and at least
+             * pi r_max/2, can only meet by over-bending, not by contact (sim_contact.c) */
+            if (s[j] - s[i + 1] <= 0.5 * M_PI * fmax(0.5 * (ra0 + ra1 + rb0 + rb1), radius_um)) continue;
+            double q0[2] = {x[j], y[j]}, q1[2] = {x[j + 1], y[j + 1]}, a, b;
+            double d = simx_seg_seg(p0, p1, q0, q1, &a, &b);
+            double o = ra0 + a * (ra1 - ra0) + rb0 + b * (rb1 - rb0) - d;
+            if (o > worst) worst = o;
+        }
+    }
+    free(s);
+    return worst;
+}
+
 int sim_kinematics_measure(const double *t, const double *x, const double *y, int nframes,
                            int npts, int posture_only, const sim_kin_def *def,
                            sim_kinematics *out, char *err, size_t errlen) {
@@ -198,6 +237,7 @@ int sim_kinematics_measure(const double *t, const double *x, const double *y, in
     out->min_head_tail_distance_body_lengths = out->path_length_um = NAN;
     out->head_tail_contact_s = NAN;
     out->length_um = out->duration_s = NAN;
+    out->max_overlap_um = out->max_overlap_t_s = NAN;
     if (npts < 3) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need skeletons of at least 3 points");
     if (nframes < 4) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need at least 4 frames");
 
@@ -227,6 +267,13 @@ int sim_kinematics_measure(const double *t, const double *x, const double *y, in
         HX[nv] = cos(h);
         HY[nv] = sin(h);
         if (dht < minht) minht = dht;
+        if (def->radius_um > 0) {
+            double ov = fmax(0.0, sim_skeleton_overlap(rx, ry, KM, def->radius_um));
+            if (!(ov <= out->max_overlap_um)) { /* also the first (NaN) */
+                out->max_overlap_um = ov;
+                out->max_overlap_t_s = t[f];
+            }
+        }
         /* longest time the head stays within contact_L of the tail region */
         if (dht <= def->contact_L) {
             if (!prev_close) run_t0 = t[f];
