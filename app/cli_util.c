@@ -28,13 +28,22 @@ cli_rft_opts cli_rft_opts_default(void) {
 
 /* ---- reading ------------------------------------------------------------------------- */
 
-int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen) {
+io_read_def cli_read_def(const cli_rft_opts *o) {
     io_read_def d = io_read_default_def();
     if (o) {
         d.worm = o->worm;
         d.max_frames = o->max_frames;
         d.eigen_basis = o->basis;
+        d.fps = o->fps;
+        d.um_per_px = o->um_per_px;
+        d.min_frames = o->min_frames;
+        d.uncalibrated_ok = o->uncalibrated_ok;
     }
+    return d;
+}
+
+int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen) {
+    io_read_def d = cli_read_def(o);
     int rc = io_read(path, &d, rec, err, errlen);
     if (rc != WC_OK) return rc;
     /* Readers are asked for one worm; make sure that is what we got. */
@@ -45,20 +54,7 @@ int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *e
             io_recording_free(rec);
             return WC_EARG;
         }
-        if (k != 0 || rec->nworms != 1) {
-            /* keep only worm k */
-            for (int i = 0; i < rec->nworms; i++) {
-                if (i == k) continue;
-                io_worm *w = &rec->worms[i];
-                free(w->t);
-                free(w->x);
-                free(w->y);
-                free(w->cx);
-                free(w->cy);
-            }
-            rec->worms[0] = rec->worms[k];
-            rec->nworms = 1;
-        }
+        io_recording_keep_worm(rec, k);
     }
     if (o && o->max_frames > 0) {
         /* Same for the frame limit: enforce it even if a reader ignores it. */

@@ -26,6 +26,10 @@ typedef struct cli_rft_opts {
     double max_gap_s;     /* --max-gap S */
     int method;           /* --fit-method (rft_fit_method) */
     int body_frame;       /* --body-frame 1, --lab-frame 0, default -1 */
+    double fps;           /* --fps F (0 = the file's frame rate) */
+    double um_per_px;     /* --um-per-px P (0 = the file's pixel size) */
+    int min_frames;       /* --min-frames N (0 = every worm) */
+    int uncalibrated_ok;  /* read frames / pixels as they are (info) */
 } cli_rft_opts;
 
 /* Defaults: all frames, 1 s gap limit, Brent, body frame only for posture-only input. */
@@ -47,11 +51,26 @@ extern const int cli_fit_methods[2];
      .help = "brent (default; bounded search in log K, K in 1..1e6, a best K\n" \
              ">= 1e4 is reported as diverged) or nelder-mead (the reference's\n" \
              "fminsearch from K0 = 50, tolerances 1e-2)"}
+/* The calibration overrides and the minimum track length (io_read_def's fps, um_per_px,
+ * min_frames): three rows. */
+#define CLI_ROWS_CALIB(OFF) \
+    {"--fps", NULL, "F", CLI_DOUBLE, (OFF) + offsetof(cli_rft_opts, fps), 0, 1e6, CLI_LO_OPEN, \
+     .expect = "a frame rate > 0 (1/s)", \
+     .help = "the recording's frame rate, 1/s: required for a file in frame numbers\n" \
+             "(uncalibrated Tierpsy: fps 1); else times are rescaled to it"}, \
+    {"--um-per-px", NULL, "P", CLI_DOUBLE, (OFF) + offsetof(cli_rft_opts, um_per_px), 0, 1e6, CLI_LO_OPEN, \
+     .expect = "a pixel size > 0 (um)", \
+     .help = "pixel size, um: required for a file in pixels (uncalibrated\n" \
+             "Tierpsy); replaces a Tierpsy file's microns_per_pixel"}, \
+    {"--min-frames", NULL, "N", CLI_INT, (OFF) + offsetof(cli_rft_opts, min_frames), 1, INT_MAX, \
+     .help = "leave out worms tracked for fewer than N frames (multi-worm files)"}
 #define CLI_ROW_BODY_FRAME(OFF, H) {"--body-frame", NULL, NULL, CLI_FLAG, (OFF) + offsetof(cli_rft_opts, body_frame), .help = H}
 #define CLI_ROW_LAB_FRAME(OFF, H) \
     {"--lab-frame", NULL, NULL, CLI_FLAG, (OFF) + offsetof(cli_rft_opts, body_frame), .flags = CLI_SET_ZERO, .help = H}
 /* ---- reading ------------------------------------------------------------------------- */
 
+/* The io_read_def of the options: worm, frame limit, basis, calibration overrides, min frames. */
+io_read_def cli_read_def(const cli_rft_opts *o);
 /* io_read with the options' worm / frame limit / basis. Returns WC_OK or a WC_E* status, err filled. */
 int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen);
 /* Name of io_holds: "skeleton", "centroid", "perimeter". */

@@ -35,6 +35,7 @@ static const cli_opt k_opts[] = {
      .help = "keep frames at t <= S seconds"},
     CLI_ROW_BASIS(offsetof(convert_opts, r), "eigenworm basis .mat for eigenworm input\n"
                                              "(default: eigenWorms.mat beside IN)"),
+    CLI_ROWS_CALIB(offsetof(convert_opts, r)),
     {"--quiet", "-q", NULL, CLI_FLAG, offsetof(convert_opts, quiet), .help = "print nothing on success"},
 };
 
@@ -69,9 +70,7 @@ int cmd_convert(int argc, char **argv) {
         status = cli_usage_error(CMD, "--from %g is after --to %g", o.from_s, o.to_s);
     } else {
         io_convert_def d = io_convert_default_def();
-        d.read.worm = o.r.worm;
-        d.read.max_frames = o.r.max_frames;
-        d.read.eigen_basis = o.r.basis;
+        d.read = cli_read_def(&o.r);
         d.from_s = o.from_s;
         d.to_s = o.to_s;
         d.format = (io_out_format)o.format;

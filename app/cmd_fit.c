@@ -8,10 +8,6 @@
 #include <strings.h>
 #include <unistd.h>
 
-#include <dirent.h>
-#include <glob.h>
-#include <sys/stat.h>
-
 #include <omp.h>
 
 #include "batch/batch.h"
@@ -48,6 +44,7 @@ static const cli_opt k_opts[] = {
     CLI_ROW_LAB_FRAME(F(r), "integrate it frame by frame in the lab frame\n"
                             "(default: body frame for posture-only input, else lab frame)"),
     CLI_ROW_BASIS(F(r), "eigenworm basis .mat for eigenworm input"),
+    CLI_ROWS_CALIB(F(r)),
     {"--shard", NULL, "K/N", CLI_CALL, F(shard), .fn = batch_shard_opt,
      .help = "fit only files i (0-based, in input order) with i mod N ==\n"
              "K mod N (K in 0..N: 0- and 1-based numbering both work); the\n"
@@ -76,8 +73,10 @@ static const cli_cmd k_cmd = {
     "Fit the drag ratio K of linear resistive force theory to each recording (each worm of\n"
     "each file), files in parallel. An INPUT is a file (always used: a file that is not a\n"
     "recording gets an error row), a directory (searched recursively, in name order, for\n"
-    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries and other files are\n"
-    "skipped) or a quoted glob pattern such as 'data/*.wcon' (expanded in name order).\n"
+    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries, other files and the\n"
+    "files wormcrawl writes itself (run's path.csv and summary.json, the CSV tables of fit,\n"
+    "predict and sweep) are skipped, with a count on stderr) or a quoted glob pattern such as\n"
+    "'data/*.wcon' (expanded in name order).\n"
     "TABLE.csv gets one row per recording and worm, in input order, with columns\n"
     "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n"
     "(diverged: 1 when no slip fits best; error: empty, or why that file failed), plus\n"
@@ -259,99 +258,6 @@ static char *render_rows(const char *path, const file_result *fr, int robust, in
     return buf;
 }
 
-/* ---- inputs ------------------------------------------------------------------------------- */
-
-typedef struct path_list {
-    char **v;
-    int n, cap;
-} path_list;
-
-static int pl_add(path_list *l, const char *s) {
-    if (l->n == l->cap) {
-        int cap = l->cap ? 2 * l->cap : 64;
-        char **nv = realloc(l->v, sizeof(char *) * (size_t)cap);
-        if (!nv) return -1;
-        l->v = nv;
-        l->cap = cap;
-    }
-    if (!(l->v[l->n] = strdup(s))) return -1;
-    l->n++;
-    return 0;
-}
-
-static void pl_free(path_list *l) {
-    for (int i = 0; i < l->n; i++) free(l->v[i]);
-    free(l->v);
-    memset(l, 0, sizeof *l);
-}
-
-static int recording_name(const char *name) {
-    static const char *ext[] = {".wcon", ".zip", ".mat", ".hdf5", ".h5", ".csv", ".npy", ".json", NULL};
-    size_t n = strlen(name);
-    for (const char **e = ext; *e; e++) {
-        size_t m = strlen(*e);
-        if (n > m && strcasecmp(name + n - m, *e) == 0) return 1;
-    }
-    return 0;
-}
-
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
-/* Add a directory's recordings, recursively, in byte order of names. */
-static int add_dir(path_list *l, const char *dir, int depth) {
-    if (depth > 64) return 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    path_list names = {0};
-    struct dirent *e;
-    int rc = 0;
-    while ((e = readdir(d)))
-        if (e->d_name[0] != '.' && pl_add(&names, e->d_name)) rc = -1;
-    closedir(d);
-    qsort(names.v, (size_t)names.n, sizeof(char *), cmp_str);
-    for (int i = 0; i < names.n && rc == 0; i++) {
-        size_t len = strlen(dir) + strlen(names.v[i]) + 2;
-        char *p = malloc(len);
-        if (!p) {
-            rc = -1;
-            break;
-        }
-        snprintf(p, len, "%s%s%s", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", names.v[i]);
-        struct stat st;
-        if (stat(p, &st) == 0) {
-            if (S_ISDIR(st.st_mode)) rc = add_dir(l, p, depth + 1);
-            else if (S_ISREG(st.st_mode) && recording_name(names.v[i])) rc = pl_add(l, p);
-        }
-        free(p);
-    }
-    pl_free(&names);
-    return rc;
-}
-
-static int expand_input(path_list *l, const char *in) {
-    struct stat st;
-    if (stat(in, &st) == 0) {
-        if (S_ISDIR(st.st_mode)) return add_dir(l, in, 0);
-        return pl_add(l, in);
-    }
-    if (strpbrk(in, "*?[")) {
-        glob_t g;
-        memset(&g, 0, sizeof g);
-        int rc = glob(in, 0, NULL, &g);
-        if (rc == 0) {
-            int r = 0;
-            for (size_t i = 0; i < g.gl_pathc && r == 0; i++) {
-                if (stat(g.gl_pathv[i], &st) == 0 && S_ISDIR(st.st_mode)) r = add_dir(l, g.gl_pathv[i], 0);
-                else r = pl_add(l, g.gl_pathv[i]);
-            }
-            globfree(&g);
-            return r;
-        }
-        globfree(&g);
-    }
-    return pl_add(l, in); /* missing: becomes an error row */
-}
-
 static uint64_t task_hash(const char *path, const cli_rft_opts *o, int robust, int dist) {
     char opts[1024];
     snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, o->worm ? o->worm : "",
@@ -425,7 +331,7 @@ int cmd_fit(int argc, char **argv) {
     const char *out = fo.out, *stable = fo.stable, *plot = fo.plot, *dplot = fo.dplot;
     const int jobs_opt = fo.jobs, robust = fo.robust, resume = fo.resume, verbose = fo.verbose;
     const batch_shard shard = fo.shard;
-    path_list files = {0};
+    io_path_list files = {0};
     char **inputs = args.pos;
     int ninputs = args.npos;
     if (!out) {
@@ -436,18 +342,22 @@ int cmd_fit(int argc, char **argv) {
         cli_args_free(&args);
         return cli_usage_error(CMD, "--resume needs a table file, not '-'");
     }
+    char lerr[512];
     for (int i = 0; i < ninputs; i++)
-        if (expand_input(&files, inputs[i]) != 0) {
-            fprintf(stderr, "wormcrawl fit: out of memory\n");
-            pl_free(&files);
+        if (io_list_recordings(inputs[i], &files, lerr, sizeof lerr) != WC_OK) {
+            fprintf(stderr, "wormcrawl fit: %s\n", lerr);
+            io_path_list_free(&files);
             cli_args_free(&args);
             return CLI_EXIT_RUNTIME;
         }
     cli_args_free(&args);
     inputs = NULL;
+    if (files.skipped)
+        fprintf(stderr, "wormcrawl fit: skipped %d file%s wormcrawl wrote itself (e.g. %s)\n", files.skipped,
+                files.skipped == 1 ? "" : "s", files.skipped_first);
     if (files.n == 0) {
         fprintf(stderr, "wormcrawl fit: no recordings found in the inputs\n");
-        pl_free(&files);
+        io_path_list_free(&files);
         return CLI_EXIT_RUNTIME;
     }
 
@@ -461,7 +371,7 @@ int cmd_fit(int argc, char **argv) {
         free(mine);
         free(text);
         free(hash);
-        pl_free(&files);
+        io_path_list_free(&files);
         return CLI_EXIT_RUNTIME;
     }
     for (int i = 0; i < nfiles; i++)
@@ -598,6 +508,6 @@ free_all:
     free(text);
     free(mine);
     free(hash);
-    pl_free(&files);
+    io_path_list_free(&files);
     return status;
 }

@@ -15,6 +15,7 @@ static const cli_opt k_opts[] = {
     CLI_ROW_FRAMES(0, "read only the first N frames"),
     CLI_ROW_BASIS(0, "eigenworm basis .mat for eigenworm input\n"
                      "(default: eigenWorms.mat beside FILE)"),
+    CLI_ROWS_CALIB(0),
 };
 
 static const cli_cmd k_cmd = {
@@ -27,7 +28,9 @@ static const cli_cmd k_cmd = {
     "missing), nan_gaps (runs of frames without any point inside the recording: count,\n"
     "longest step across one in s, frames missing, frames before the first and after the\n"
     "last position), head and ventral side, body length (the file's, or computed from the\n"
-    "points) and whether the file is posture only (no lab-frame path).\n"
+    "points) and whether the file is posture only (no lab-frame path). An uncalibrated file\n"
+    "(frames, pixels) is described as it is (units.converted says so) unless --fps and\n"
+    "--um-per-px calibrate it.\n"
     "Several files give one JSON object per line, in order.\n",
     k_opts, CLI_NOPTS(k_opts),
     "Exit status: 0 ok, 1 unreadable or malformed input (the others are still described),\n"
@@ -207,9 +210,15 @@ static int info_one(const char *file, const cli_rft_opts *o) {
     yajl_gen_map_close(g);
     cli_json_key(g, "converted");
     yajl_gen_map_open(g);
-    str_or_null(g, "t", "s");
-    str_or_null(g, "x", "um");
-    str_or_null(g, "y", "um");
+    str_or_null(g, "t", rec.t_uncalibrated ? "frames" : "s"); /* uncalibrated: as the file gave it */
+    str_or_null(g, "x", rec.xy_uncalibrated ? "pixels" : "um");
+    str_or_null(g, "y", rec.xy_uncalibrated ? "pixels" : "um");
+    cli_json_key(g, "calibrated");
+    cli_json_bool(g, !rec.t_uncalibrated && !rec.xy_uncalibrated);
+    cli_json_key(g, "fps_override");
+    cli_json_num(g, rec.fps_set);
+    cli_json_key(g, "um_per_px_override");
+    cli_json_num(g, rec.um_per_px_set);
     cli_json_key(g, "t_to_s");
     cli_json_num(g, rec.t_to_s);
     cli_json_key(g, "xy_to_um");
@@ -236,6 +245,7 @@ static int info_one(const char *file, const cli_rft_opts *o) {
 
 int cmd_info(int argc, char **argv) {
     cli_rft_opts o = cli_rft_opts_default();
+    o.uncalibrated_ok = 1;
     cli_args a;
     int rc = cli_parse(&k_cmd, argc, argv, &o, &a);
     if (rc >= 0) return rc;

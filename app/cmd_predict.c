@@ -127,6 +127,7 @@ static const cli_opt k_opts[] = {
              "order; with --substeps 1 the reference's numbers)"},
     CLI_ROW_BASIS(P(r), "eigenworm basis .mat for eigenworm input\n"
                         "(default: eigenWorms.mat beside FILE)"),
+    CLI_ROWS_CALIB(P(r)),
     {"--output", "-o", "FILE", CLI_STR, P(out), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "write the path as CSV with columns\n"
              "frame,t_s,obs_x_um,obs_y_um,pred_x_um,pred_y_um\n"
@@ -348,9 +349,7 @@ int cmd_predict(int argc, char **argv) {
 
     char err[1024] = "";
     predict_def d = predict_default_def();
-    d.read.worm = o.r.worm;
-    d.read.max_frames = o.r.max_frames;
-    d.read.eigen_basis = o.r.basis;
+    d.read = cli_read_def(&o.r);
     d.max_gap_s = o.r.max_gap_s;
     d.rft = make_def(&o, 1);
     if (o.ratio_given) d.posture_only_ratio = 0; /* an explicit --ratio fit is not replaced */

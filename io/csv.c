@@ -146,7 +146,7 @@ static int build(rows *r, io_recording *rec, char *err, size_t errlen) {
     memcpy(w->x, r->X, (size_t)r->nf * r->npts * sizeof *r->X);
     memcpy(w->y, r->Y, (size_t)r->nf * r->npts * sizeof *r->Y);
     io_blank_partial_frames(w);
-    w->fps = io_median_fps(w->t, r->nf);
+    w->fps = io_estimate_fps(w->t, r->nf);
     snprintf(rec->units_t, sizeof rec->units_t, "s");
     snprintf(rec->units_x, sizeof rec->units_x, "um");
     snprintf(rec->units_y, sizeof rec->units_y, "um");

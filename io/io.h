@@ -58,17 +58,75 @@ typedef struct io_recording {
     double xy_to_um;        /* factor applied to x,y to get micrometres */
     char *metadata_json;    /* metadata as a compact JSON object text (malloc'd) or NULL */
     int nchunks;            /* WCON: number of files read (files.next chain), else 1 */
+    /* Calibration, as the file gave it (readers set these; io_read applies the overrides of
+     * io_read_def and then describes the result). */
+    int t_uncalibrated;     /* 1: the file's times are frame numbers (no frame rate: Tierpsy's
+                               fps 1 / time_units "frames"); t holds them unscaled */
+    int xy_uncalibrated;    /* 1: coordinates are pixels (no pixel size: Tierpsy's
+                               microns_per_pixel 1 / xy_units "pixels"); x, y hold them unscaled */
+    double um_per_px;       /* the pixel size the file's coordinates were scaled with, um (Tierpsy's
+                               microns_per_pixel; 1 while uncalibrated), 0 when the file gives
+                               coordinates in a length unit (WCON, CSV, Worm Tracker 2) */
+    int posture_units;      /* 1: coordinates are body lengths scaled by length_um (eigenworm
+                               amplitudes, kymograms): no pixel size applies */
+    double fps_set;         /* the --fps override applied (1/s), NaN when none */
+    double um_per_px_set;   /* the --um-per-px override applied (um), NaN when none */
+    int worms_dropped;      /* worms left out by io_read_def.min_frames */
 } io_recording;
 
 /* Options shared by the readers. */
 typedef struct io_read_def {
-    const char *worm;       /* worm id to keep (NULL = all); for Tierpsy the worm index, e.g. "3" */
+    const char *worm;       /* worm id to keep (NULL = all); for Tierpsy the worm index, e.g. "3";
+                               an id the file lacks is WC_EARG with the ids it has */
     int max_frames;         /* keep at most this many frames per worm (0 = all) */
     const char *eigen_basis;/* eigenworm basis .mat (NULL = look for eigenWorms.mat beside the file) */
+    /* Calibration overrides, applied by io_read after any reader: */
+    double fps;             /* frame rate, 1/s (0 = the file's): times are rescaled so that the
+                               worm's nominal frame rate is fps (frame numbers become frame / fps) */
+    double um_per_px;       /* pixel size, um (0 = the file's): coordinates the file gives in pixels
+                               (or scaled from pixels, Tierpsy) are rescaled to this pixel size; a
+                               file in a length unit or in body lengths is WC_EARG */
+    int min_frames;         /* keep only worms with at least this many frames (0 = all); none left
+                               is WC_EVALUE */
+    int uncalibrated_ok;    /* 0 (default): a file in frames or pixels without the override is
+                               WC_EVALUE naming it; 1: read as it is (t in frames, x in pixels,
+                               flagged in t_uncalibrated / xy_uncalibrated), e.g. to describe it */
 } io_read_def;
 
-/* Defaults: all worms, all frames, basis found beside the file. */
+/* Defaults: all worms, all frames, basis found beside the file, the file's calibration, and
+ * uncalibrated files refused. */
 io_read_def io_read_default_def(void);
+
+/* Apply def's overrides (fps, um_per_px), refusal of uncalibrated input and min_frames to a
+ * recording a reader has just filled (io_read does this; path is for messages). WC_OK or a WC_E*
+ * status with err filled (rec is then left as it was read). */
+int io_apply_read_def(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
+
+/* Frame rate from times, 1/s: 1 / the median step, refined when the times are rounded to a
+ * resolution r (all multiples of 10^-k, k = 0..6) coarse against the step (median >= 3 r) and at
+ * least 3/4 of the steps are one of two neighbouring multiples of r within r of the median (a
+ * regular rate rounded down or up: 30 Hz at 0.01 s gives steps of 0.03 and 0.04 s, median alone
+ * 33.3 Hz): then 1 / the mean of those steps, which leaves dropped frames out. Irregular times
+ * keep the median. NaN with fewer than 2 frames or no positive step. */
+double io_estimate_fps(const double *t, int n);
+
+/* ---- recordings named on a command line (io/io_list.c) ---- */
+
+typedef struct io_path_list {
+    int n, cap;
+    char **v;              /* [n] paths (malloc'd) */
+    int skipped;           /* files in directories left out as wormcrawl's own outputs */
+    char skipped_first[256]; /* the first of them, for a message */
+} io_path_list;
+
+/* Append the recordings `in` names to l: a file as it is (also one that does not exist: its read
+ * then reports), a directory's recording files recursively in byte order of names, or a glob
+ * pattern's matches. In directories, files wormcrawl writes itself are skipped (counted in
+ * l->skipped): CSV files whose header is not the skeleton CSV's ("frame,t_s,...": path.csv and the
+ * tables of fit, predict and sweep) and run's summary.json (a JSON object whose first key is
+ * "scene"). WC_OK or WC_ENOMEM. */
+int io_list_recordings(const char *in, io_path_list *l, char *err, size_t errlen);
+void io_path_list_free(io_path_list *l);
 
 /* Read any supported file, chosen by content and extension (.wcon/.json/.zip, .mat, .hdf5/.h5,
  * .npy, .csv; see io_readers). Fills rec (zeroed first); returns WC_OK or a WC_E* status.

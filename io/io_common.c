@@ -102,6 +102,13 @@ static int run_reader(const io_reader *r, const char *path, const io_read_def *d
     return r->read(path, def, rec, err, errlen);
 }
 
+/* After a reader: the overrides and checks of def (io_calib.c); on failure nothing is returned. */
+static int apply_def(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
+    int rc = io_apply_read_def(path, def, rec, err, errlen);
+    if (rc != WC_OK) io_recording_free(rec);
+    return rc;
+}
+
 int io_read(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     if (!path || !rec) return wc_fail(WC_EARG, err, errlen, "io_read: no file given");
     memset(rec, 0, sizeof *rec);
@@ -127,7 +134,7 @@ int io_read(const char *path, const io_read_def *def, io_recording *rec, char *e
                         "unknown file format (expected WCON, Worm Tracker 2 .mat, Tierpsy HDF5, eigenworm .mat, "
                         ".npy kymogram or CSV)");
     int rc = run_reader(cand[0], path, def, rec, err, errlen);
-    if (rc != WC_ENOTFORMAT) return rc;
+    if (rc != WC_ENOTFORMAT) return rc == WC_OK ? apply_def(path, def, rec, err, errlen) : rc;
     /* the first reader's message stays the one reported unless another reader takes the file */
     char other[1024];
     for (int k = 1; k < nc; k++) {
@@ -135,7 +142,7 @@ int io_read(const char *path, const io_read_def *def, io_recording *rec, char *e
         int rc2 = run_reader(cand[k], path, def, rec, other, sizeof other);
         if (rc2 == WC_ENOTFORMAT) continue;
         if (rc2 != WC_OK && err && errlen) snprintf(err, errlen, "%s", other);
-        return rc2;
+        return rc2 == WC_OK ? apply_def(path, def, rec, err, errlen) : rc2;
     }
     io_recording_free(rec);
     return WC_EFORMAT; /* no reader takes it: not of any format read here */
@@ -240,17 +247,48 @@ static int cmp_double(const void *a, const void *b) {
     return (u > v) - (u < v);
 }
 
-/* Frame rate from times: 1 / median(dt); NaN with fewer than 2 frames. */
-double io_median_fps(const double *t, int n) {
-    if (n < 2) return NAN;
-    double *dt = malloc((size_t)(n - 1) * sizeof *dt);
-    if (!dt) return NAN;
-    for (int i = 0; i + 1 < n; i++) dt[i] = t[i + 1] - t[i];
-    qsort(dt, (size_t)(n - 1), sizeof *dt, cmp_double);
+/* The resolution the times are rounded to: 10^-k for the smallest k in 0..6 at which every time
+ * is a multiple of it (to 1e-6 of the resolution), 0 when none is. */
+static double time_resolution(const double *t, int n) {
+    for (int k = 0; k <= 6; k++) {
+        double s = pow(10.0, k);
+        int ok = 1;
+        for (int i = 0; i < n && ok; i++) {
+            double v = t[i] * s;
+            ok = isfinite(v) && fabs(v - nearbyint(v)) <= 1e-6 + 1e-12 * fabs(v);
+        }
+        if (ok) return 1.0 / s;
+    }
+    return 0.0;
+}
+
+double io_estimate_fps(const double *t, int n) {
+    if (!t || n < 2) return NAN;
     int m = n - 1;
+    double *dt = malloc((size_t)m * sizeof *dt);
+    if (!dt) return NAN;
+    for (int i = 0; i < m; i++) dt[i] = t[i + 1] - t[i];
+    qsort(dt, (size_t)m, sizeof *dt, cmp_double);
     double med = (m % 2) ? dt[m / 2] : 0.5 * (dt[m / 2 - 1] + dt[m / 2]);
+    double step = med;
+    double r = med > 0 ? time_resolution(t, n) : 0.0;
+    if (r > 0 && med >= 3.0 * r * (1 - 1e-9)) {
+        /* rounded times of a regular rate: (nearly) every step is one of two neighbouring
+         * multiples of r, the true step rounded down or up; their mean is the step. Irregular
+         * times (three values around the median, or most steps elsewhere) keep the median. */
+        double sum = 0, lo = INFINITY, hi = -INFINITY;
+        int k = 0;
+        for (int i = 0; i < m; i++)
+            if (fabs(dt[i] - med) <= r * (1 + 1e-6)) {
+                sum += dt[i];
+                k++;
+                if (dt[i] < lo) lo = dt[i];
+                if (dt[i] > hi) hi = dt[i];
+            }
+        if (k > 0 && 4 * k >= 3 * m && hi - lo <= r * (1 + 1e-6)) step = sum / k;
+    }
     free(dt);
-    return med > 0 ? 1.0 / med : NAN;
+    return step > 0 ? 1.0 / step : NAN;
 }
 
 void io_meta_begin(io_meta *m) {

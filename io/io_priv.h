@@ -50,7 +50,5 @@ typedef struct io_meta {
 void io_meta_begin(io_meta *m);
 int io_meta_end(io_meta *m, io_recording *rec);
 
-/* Frame rate from times: 1 / median(dt); NaN with fewer than 2 frames (or on no memory). */
-double io_median_fps(const double *t, int n);
 
 #endif

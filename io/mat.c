@@ -628,6 +628,7 @@ int io_read_eigenworm_unlocked(const char *path, const io_read_def *def, io_reco
     snprintf(w->head, sizeof w->head, "L");
     rec->t_to_s = 1.0 / EIGEN_FPS;
     rec->xy_to_um = len; /* reconstruction unit: body lengths */
+    rec->posture_units = 1;
 
     io_meta meta;
     io_meta_begin(&meta);

@@ -284,6 +284,7 @@ int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording 
     snprintf(w->head, sizeof w->head, "L");
     rec->t_to_s = 1.0 / KYMO_FPS;
     rec->xy_to_um = len;
+    rec->posture_units = 1;
     {
         io_meta meta;
         io_meta_begin(&meta);

@@ -19,8 +19,9 @@
  * first row, as Tierpsy does); t = timestamp / fps. A row without a skeleton (skeleton_id -1,
  * has_skeleton 0, is_good_skel 0, or NaN coordinates) is a NaN frame.
  * Uncalibrated files (Tierpsy's defaults fps = 1 / time_units "frames", microns_per_pixel = 1 /
- * xy_units "pixels") are read as they are: units_t = "frames" / units_x = "pixels" and
- * metadata "time_calibrated" / "xy_calibrated" false. Stage motion of Worm Tracker 2 skeletons
+ * xy_units "pixels") are read as they are: units_t = "frames" / units_x = "pixels", metadata
+ * "time_calibrated" / "xy_calibrated" false and the recording's t_uncalibrated / xy_uncalibrated
+ * set, which io_read refuses unless given the frame rate / pixel size (io/io_calib.c). Stage motion of Worm Tracker 2 skeletons
  * files is not added (featuresN files of WT2 videos already carry it).
  * The strain comes from /experiment_info (a JSON string Tierpsy copies from the experiment's
  * metadata; ignored when absent or damaged).
@@ -677,6 +678,10 @@ int io_read_tierpsy_unlocked(const char *path, const io_read_def *def, io_record
     }
     rec->t_to_s = 1.0 / fps;
     rec->xy_to_um = xy_factor;
+    rec->t_uncalibrated = !t_cal;
+    rec->xy_uncalibrated = !xy_cal;
+    /* featuresN coordinates are already pixels x microns_per_pixel; skeletons files' we scaled */
+    rec->um_per_px = !xy_cal ? 1.0 : have_mpp ? mpp : 0.0;
     snprintf(rec->units_t, sizeof rec->units_t, "%s", !t_cal ? "frames" : have_tu ? time_units : "");
     snprintf(rec->units_x, sizeof rec->units_x, "%s", featuresN ? (xy_cal ? "micrometers" : "pixels") : "pixels");
     snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);

@@ -75,7 +75,7 @@ static double common_fps(const io_recording *rec) {
     double fps = NAN;
     for (int i = 0; i < rec->nworms && !isfinite(fps); i++) {
         const io_worm *w = &rec->worms[i];
-        fps = w->fps > 0 && isfinite(w->fps) ? w->fps : io_median_fps(w->t, w->nframes);
+        fps = w->fps > 0 && isfinite(w->fps) ? w->fps : io_estimate_fps(w->t, w->nframes);
     }
     return fps;
 }

@@ -210,7 +210,7 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
             o->cy[k] = w->cy.d.v[FR(k)];
         }
     }
-    o->fps = io_median_fps(o->t, (int)K); /* NaN for a single frame */
+    o->fps = io_estimate_fps(o->t, (int)K); /* NaN for a single frame */
     /* head / ventral summaries over the kept frames */
     if (w->head.on) {
         size_t known = 0, given = 0;
@@ -241,7 +241,12 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
 int wcon_finish(reader *R, io_recording *rec) {
     memset(rec, 0, sizeof *rec);
     if (R->def && R->def->worm && R->nworms == 0) {
-        wcon_set_err(R, WC_EARG, R->first_name, "no worm with id \"%s\"", R->def->worm);
+        if (R->nother_ids)
+            wcon_set_err(R, WC_EARG, R->first_name, "no worm with id \"%s\" (the file has %s)", R->def->worm,
+                         R->other_ids);
+        else
+            wcon_set_err(R, WC_EARG, R->first_name, "no worm with id \"%s\" (the file has no worm records)",
+                         R->def->worm);
         return R->rc;
     }
     snprintf(rec->format, sizeof rec->format, "wcon");

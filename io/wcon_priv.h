@@ -204,6 +204,9 @@ typedef struct {
     int fast_failed;         /* it declined or stopped: read everything again with yajl */
     grow_hint hint;          /* reservations for the current source's points (dvec_reserve_hint) */
     size_t hint_bytes;       /* text of every source to come when known in advance (a zip's entries) */
+    char other_ids[256];     /* ids of worms skipped for def->worm, ", "-separated (for the message
+                                when the asked-for id is not there) */
+    int nother_ids;
 } reader;
 
 /* ---- per-file parse state ---------------------------------------------------------------- */

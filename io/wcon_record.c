@@ -457,6 +457,21 @@ static int flip_heads(fparse *P, record *r, size_t nt) {
     return 1;
 }
 
+/* An id of a worm left out for io_read_def.worm, kept (once, up to the buffer) for the message
+ * listing the ids the file has. */
+static void note_other_id(reader *R, const char *id) {
+    char q[80];
+    snprintf(q, sizeof q, "\"%.64s\"", id);
+    if (strstr(R->other_ids, q)) return; /* seen */
+    size_t len = strlen(R->other_ids), n = strlen(q);
+    if (len + n + 8 >= sizeof R->other_ids) {
+        if (!strstr(R->other_ids, "...")) snprintf(R->other_ids + len, sizeof R->other_ids - len, ", ...");
+        return;
+    }
+    snprintf(R->other_ids + len, sizeof R->other_ids - len, "%s%s", len ? ", " : "", q);
+    R->nother_ids++;
+}
+
 /* Append the record to its worm (created on first sight); src: where positions came from. */
 static int append_to_worm(fparse *P, record *r, size_t nt, int src) {
     reader *R = P->R;
@@ -517,7 +532,10 @@ int wcon_finish_record(fparse *P) {
     if (r->px.present && r->x.present && !check_perimeter(P, r, nt, where)) return 0;
     if (r->head.present && !flip_heads(P, r, nt)) return 0;
     const io_read_def *def = P->R->def;
-    if (def && def->worm && strcmp(def->worm, r->id) != 0) return 1; /* not wanted */
+    if (def && def->worm && strcmp(def->worm, r->id) != 0) { /* not wanted: remember its id */
+        note_other_id(P->R, r->id);
+        return 1;
+    }
     return append_to_worm(P, r, nt, src);
 }
 

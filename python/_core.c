@@ -98,15 +98,17 @@ static const char *holds_name(io_holds h) {
     return h == IO_HOLDS_CENTROID ? "centroid" : h == IO_HOLDS_PERIMETER ? "perimeter" : "skeleton";
 }
 
-PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None) -> (info: dict, worms: list[dict])\n\n"
+PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None, fps=0, um_per_px=0, min_frames=0) -> "
+                       "(info: dict, worms: list[dict])\n\n"
                        "Low level: io_read() without copies; use wormcrawl.read().");
 static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
-    static char *kwlist[] = {"path", "worm", "max_frames", "basis", NULL};
+    static char *kwlist[] = {"path", "worm", "max_frames", "basis", "fps", "um_per_px", "min_frames", NULL};
     PyObject *path_obj = NULL;
     const char *worm = NULL, *basis = NULL;
-    int max_frames = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "O&|ziz", kwlist, PyUnicode_FSConverter, &path_obj,
-                                     &worm, &max_frames, &basis))
+    int max_frames = 0, min_frames = 0;
+    double fps = 0, um_per_px = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O&|zizddi", kwlist, PyUnicode_FSConverter, &path_obj,
+                                     &worm, &max_frames, &basis, &fps, &um_per_px, &min_frames))
         return NULL;
     PyObject *result = NULL;
     const char *path = PyBytes_AS_STRING(path_obj);
@@ -123,6 +125,9 @@ static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
     def.worm = worm;
     def.max_frames = max_frames;
     def.eigen_basis = basis;
+    def.fps = fps;
+    def.um_per_px = um_per_px;
+    def.min_frames = min_frames;
     char err[1024] = "";
     int rc;
     Py_BEGIN_ALLOW_THREADS

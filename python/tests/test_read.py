@@ -92,3 +92,18 @@ def test_real_recordings_read_as_the_cli_reports():
     good = ~np.isnan(w.x).any(axis=1)
     seg = np.hypot(np.diff(w.x[good], axis=1), np.diff(w.y[good], axis=1)).sum(axis=1)
     assert abs(np.median(seg) / w.length_um - 1) < 0.15   # skeleton length = body length
+
+
+def test_calibration_overrides(tmp_path):
+    x, y, t = track_worm(nframes=40)
+    write_csv(tmp_path / "w.csv", x, y, t)
+    w = wc.read(tmp_path / "w.csv", fps=60).worms[0]         # 30 fps file read as 60 fps
+    np.testing.assert_allclose(w.t, t / 2, rtol=0, atol=1e-12)
+    assert w.fps == 60.0
+    np.testing.assert_array_equal(w.x, x)
+    with pytest.raises(wc.Error, match="--um-per-px") as e:  # a CSV in um has no pixels
+        wc.read(tmp_path / "w.csv", um_per_px=2.0)
+    assert e.value.code == wc.EARG
+    assert len(wc.read(tmp_path / "w.csv", min_frames=40)) == 1
+    with pytest.raises(wc.Error, match="--min-frames"):
+        wc.read(tmp_path / "w.csv", min_frames=41)

@@ -167,16 +167,21 @@ class Prediction:
                 f"{self.frames} frames, predicted {self.pred_distance_um:.0f} um>")
 
 
-def read(path, *, worm=None, frames=0, basis=None):
+def read(path, *, worm=None, frames=0, basis=None, fps=None, um_per_px=None, min_frames=0):
     """Read any supported file (WCON .wcon/.json/.wcon.zip, Worm Tracker 2 .mat, Tierpsy .hdf5,
     eigenworm .mat, .npy kymogram, CSV skeletons) into a Recording, in um and s.
 
     worm: keep only the worm with this id (Tierpsy: the worm index); frames: keep at most this
     many frames per worm (0 = all); basis: eigenworm basis .mat (default: eigenWorms.mat beside
-    the file). The arrays are views of the reader's memory, freed when the last is gone."""
+    the file); fps, um_per_px: the calibration overrides of the CLI's --fps and --um-per-px
+    (required for an uncalibrated file, which is refused without them); min_frames: leave out
+    worms tracked for fewer frames. The arrays are views of the reader's memory, freed when the
+    last is gone."""
     path = _os.fspath(path)
     info, worms = _core.read(path, None if worm is None else str(worm), int(frames),
-                             None if basis is None else _os.fspath(basis))
+                             None if basis is None else _os.fspath(basis),
+                             0.0 if fps is None else float(fps), 0.0 if um_per_px is None else float(um_per_px),
+                             int(min_frames))
     return Recording(path, info, [Worm._from_core(w, path) for w in worms])
 
 
