@@ -19,7 +19,7 @@
 #include <sys/stat.h>
 #include <yajl/yajl_gen.h>
 #include <yajl/yajl_parse.h>
-#include <zip.h>
+#include "io/zip_api_priv.h" /* libzip through dlopen: read_zip opens it (io_zip_load) */
 
 #define WCON_CHUNK (64 * 1024)
 #define WCON_MAX_FILES 100000

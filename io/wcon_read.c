@@ -192,6 +192,8 @@ static int has_wcon_ext(const char *name) {
 }
 
 static int read_zip(reader *R, const char *path) {
+    char lerr[512]; /* libzip is opened here, the first time a zip is read (io/zip_api_priv.h) */
+    if (io_zip_load(lerr, sizeof lerr) != WC_OK) return wcon_set_err(R, WC_EOPEN, path, "%s", lerr), R->rc;
     int zerr = 0;
     zip_t *za = zip_open(path, ZIP_RDONLY, &zerr);
     if (!za) {
