@@ -107,15 +107,13 @@ int batch_sweep_plot(const char *path, const scene *base, const scene_grid *g, c
  * A fit's table: [task,] then predict_fit_header's columns; one task per recording, its rows (a
  * row per worm) in input order. */
 
-/* A list of paths (malloc'd strings). */
-typedef struct batch_paths {
-    char **v;
-    int n, cap;
-} batch_paths;
+/* A list of paths (malloc'd strings): io's, with the count of files left out (io.h). */
+typedef io_path_list batch_paths;
 
-/* The recordings named by inputs: a file as it is (a missing one too: it becomes an error row),
- * a directory searched recursively in byte order of names for files a reader takes by extension
- * (hidden entries skipped), a glob pattern expanded in name order. WC_OK or WC_ENOMEM. */
+/* The recordings named by inputs (io_list_recordings of each): a file as it is (a missing one
+ * too: it becomes an error row), a directory searched recursively in byte order of names for
+ * files a reader takes by extension (hidden entries and wormcrawl's own outputs skipped:
+ * out->skipped), a glob pattern expanded in name order. WC_OK or WC_ENOMEM. */
 int batch_fit_inputs(const char *const *inputs, int n, batch_paths *out);
 void batch_paths_free(batch_paths *l);
 /* The journal key of a task: the program version, the options, the file's name and bytes (and
