@@ -293,6 +293,23 @@ int batch_strain_summary(const batch_fit_item *items, int n, batch_strain **out)
         st->median = quantile(ks, st->nk, 0.5);
         st->q25 = quantile(ks, st->nk, 0.25);
         st->q75 = quantile(ks, st->nk, 0.75);
+        /* the intervals: how many have no upper bound, and the median bounds */
+        int nb = 0;
+        for (int j = a; j < b; j++) {
+            const batch_fit_item *it = &items[refs[j].idx];
+            if (it->failed || isnan(it->hi)) continue;
+            st->nunbounded += isinf(it->hi);
+            ks[nb++] = it->lo;
+        }
+        qsort(ks, (size_t)nb, sizeof(double), cmp_double);
+        st->med_lo = quantile(ks, nb, 0.5);
+        nb = 0;
+        for (int j = a; j < b; j++) {
+            const batch_fit_item *it = &items[refs[j].idx];
+            if (!it->failed && !isnan(it->hi)) ks[nb++] = it->hi;
+        }
+        qsort(ks, (size_t)nb, sizeof(double), cmp_double);
+        st->med_hi = nb % 2 ? ks[nb / 2] : nb ? (isinf(ks[nb / 2]) ? INFINITY : quantile(ks, nb, 0.5)) : NAN;
         st->pct_diverged = st->n > 0 ? 100.0 * st->ndiverged / st->n : NAN;
         a = b;
     }
@@ -303,23 +320,39 @@ int batch_strain_summary(const batch_fit_item *items, int n, batch_strain **out)
 }
 
 void batch_strain_print(FILE *f, const batch_strain *s, int n) {
-    fprintf(f, "%-20s %5s %10s %10s %10s %9s %6s\n", "strain", "n", "median_K", "K_25%", "K_75%",
-            "diverged", "failed");
+    fprintf(f, "%-20s %5s %10s %10s %10s %9s %6s %9s %19s\n", "strain", "n", "median_K", "K_25%", "K_75%",
+            "diverged", "failed", "unbounded", "median 95% interval");
     for (int i = 0; i < n; i++) {
-        char med[32] = "-", q1[32] = "-", q3[32] = "-", div[32] = "-";
+        char med[32] = "-", q1[32] = "-", q3[32] = "-", div[32] = "-", ci[48] = "-";
         if (s[i].nk > 0) {
             snprintf(med, sizeof med, "%.4g", s[i].median);
             snprintf(q1, sizeof q1, "%.4g", s[i].q25);
             snprintf(q3, sizeof q3, "%.4g", s[i].q75);
         }
         if (s[i].n > 0) snprintf(div, sizeof div, "%.1f %%", s[i].pct_diverged);
-        fprintf(f, "%-20s %5d %10s %10s %10s %9s %6d\n", s[i].strain, s[i].n, med, q1, q3, div,
-                s[i].nfailed);
+        if (isinf(s[i].med_hi)) snprintf(ci, sizeof ci, "K > %.4g", s[i].med_lo);
+        else if (isfinite(s[i].med_hi)) snprintf(ci, sizeof ci, "%.4g-%.4g", s[i].med_lo, s[i].med_hi);
+        fprintf(f, "%-20s %5d %10s %10s %10s %9s %6d %9d %19s\n", s[i].strain, s[i].n, med, q1, q3, div,
+                s[i].nfailed, s[i].nunbounded, ci);
     }
 }
 
+double batch_bound(const char *field) {
+    if (!field || !*field) return NAN;
+    if (!strcmp(field, "inf")) return INFINITY;
+    double v = NAN;
+    cli_parse_double(field, &v);
+    return v;
+}
+
+/* a bound as a CSV field: NaN empty, +-inf as "inf" */
+static void csv_bound(FILE *f, double v) {
+    if (isinf(v)) fputs(v > 0 ? "inf" : "-inf", f);
+    else cli_csv_num(f, v);
+}
+
 int batch_strain_write_csv(FILE *f, const batch_strain *s, int n) {
-    fputs("strain,n,median_K,K_25,K_75,percent_diverged,failed\n", f);
+    fputs("strain,n,median_K,K_25,K_75,percent_diverged,failed,unbounded,median_K_lo,median_K_hi\n", f);
     for (int i = 0; i < n; i++) {
         cli_csv_field(f, s[i].strain);
         fprintf(f, ",%d,", s[i].n);
@@ -330,7 +363,11 @@ int batch_strain_write_csv(FILE *f, const batch_strain *s, int n) {
         cli_csv_num(f, s[i].q75);
         fputc(',', f);
         cli_csv_num(f, s[i].pct_diverged);
-        fprintf(f, ",%d\n", s[i].nfailed);
+        fprintf(f, ",%d,%d,", s[i].nfailed, s[i].nunbounded);
+        csv_bound(f, s[i].med_lo);
+        fputc(',', f);
+        csv_bound(f, s[i].med_hi);
+        fputc('\n', f);
     }
     return ferror(f) ? -1 : 0;
 }
@@ -368,12 +405,15 @@ int batch_strain_files(const batch_strain *s, int n, const char *table, const ch
             b[i].q25 = s[i].q25;
             b[i].q75 = s[i].q75;
             b[i].n = s[i].n;
+            b[i].ci_lo = s[i].med_lo;
+            b[i].ci_hi = s[i].med_hi;
+            b[i].nunbounded = s[i].nunbounded;
         }
         qsort(b, (size_t)n, sizeof *b, cmp_bar);
         if (io_atomic_open(&a, plot, err, sizeof err) != WC_OK) {
             fprintf(stderr, "%s\n", err);
             status = -1;
-        } else if (plot_strains_png(b, n, "fitted drag ratio K per strain (median, 25-75 %)", a.f, err,
+        } else if (plot_strains_png(b, n, "K per strain (bar 25-75 %, line 95 % interval)", a.f, err,
                                     sizeof err) != 0) {
             fprintf(stderr, "%s: %s\n", plot, err);
             io_atomic_abort(&a);
@@ -393,12 +433,14 @@ int batch_table_strains(const char *table, batch_strain **out) {
     char **h = NULL;
     int nh = batch_csv_record(&p, &h);
     if (nh < 0) return -1;
-    int cs = -1, ck = -1, cd = -1, ce = -1;
+    int cs = -1, ck = -1, cd = -1, ce = -1, cl = -1, cu = -1;
     for (int i = 0; i < nh; i++) {
         if (!strcmp(h[i], "strain")) cs = i;
         if (!strcmp(h[i], "K")) ck = i;
         if (!strcmp(h[i], "diverged")) cd = i;
         if (!strcmp(h[i], "error")) ce = i;
+        if (!strcmp(h[i], "K_lo")) cl = i;
+        if (!strcmp(h[i], "K_hi")) cu = i;
     }
     batch_csv_free(h, nh);
     if (cs < 0 || ck < 0 || cd < 0 || ce < 0) return -1;
@@ -432,7 +474,7 @@ int batch_table_strains(const char *table, batch_strain **out) {
         nk[n] = nf;
         batch_fit_item *it = &items[n++];
         memset(it, 0, sizeof *it);
-        it->K = NAN;
+        it->K = it->lo = it->hi = NAN;
         if (nf != nh) {
             it->failed = 1;
             it->strain = "";
@@ -442,6 +484,8 @@ int batch_table_strains(const char *table, batch_strain **out) {
         if (f[ck][0]) cli_parse_double(f[ck], &it->K);
         it->diverged = !strcmp(f[cd], "1");
         it->failed = f[ce][0] != 0;
+        it->lo = cl >= 0 ? batch_bound(f[cl]) : NAN;
+        it->hi = cu >= 0 ? batch_bound(f[cu]) : NAN;
     }
     rc = batch_strain_summary(items, n, out);
 out:

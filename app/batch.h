@@ -65,6 +65,7 @@ typedef struct batch_fit_item {
     double K;
     int diverged;
     int failed;         /* an error row */
+    double lo, hi;      /* K's 95 % interval (NaN: none; hi = INFINITY: no upper bound) */
 } batch_fit_item;
 
 typedef struct batch_strain {
@@ -75,17 +76,24 @@ typedef struct batch_strain {
     int nk;         /* non-diverged fits with a finite K */
     double median, q25, q75; /* over the nk K values (NaN if none), R type-7 quantiles */
     double pct_diverged;     /* 100 ndiverged / n (NaN if n = 0) */
+    int nunbounded;          /* fits whose 95 % interval has no upper bound ("K > lo") */
+    double med_lo, med_hi;   /* medians of the fits' interval bounds (hi: INFINITY when most are
+                                unbounded; NaN when no fit has an interval) */
 } batch_strain;
 
 /* Group items by strain (sorted by name); *out is malloc'd. Returns the count, -1 out of memory. */
 int batch_strain_summary(const batch_fit_item *items, int n, batch_strain **out);
 /* Print the summary as the aligned text table of `wormcrawl fit`. */
 void batch_strain_print(FILE *f, const batch_strain *s, int n);
-/* Write it as CSV: strain,n,median_K,K_25,K_75,percent_diverged,failed. 0 on success. */
+/* Write it as CSV: strain,n,median_K,K_25,K_75,percent_diverged,failed,unbounded,median_K_lo,
+ * median_K_hi. 0 on success. */
 int batch_strain_write_csv(FILE *f, const batch_strain *s, int n);
 
 /* The per-strain summary of a whole fit table (CSV text with a header naming strain, K,
- * diverged and error). Returns the count of strains (*out malloc'd), -1 on error. */
+ * diverged and error, and K_lo, K_hi when it has them). Returns the count of strains (*out
+ * malloc'd), -1 on error. */
+/* A K interval bound from a table field: "" NaN, "inf" INFINITY, else the number. */
+double batch_bound(const char *field);
 int batch_table_strains(const char *table, batch_strain **out);
 /* Write the strain table (CSV, when table is not NULL) and the Fig.-3A plot (PNG, strains
  * ordered by median K, when plot is not NULL), atomically; prints errors on stderr, 0 or -1. */

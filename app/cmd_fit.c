@@ -37,9 +37,11 @@ static const cli_opt k_opts[] = {
     CLI_ROW_FIT_METHOD(F(r)),
     {"--estimator", NULL, "E", CLI_CHOICE, F(robust), .choices = "reference|robust",
      .help = "reference (default: K of the reference objective) or robust:\n"
-             "also fit K on skeletons smoothed along the body and in time\n"
-             "(Savitzky-Golay, 9 points x 9 frames, quadratic), which tracking\n"
-             "noise biases far less; written as K_robust, diverged_robust"},
+             "also the noise-robust estimate (the force balance of every\n"
+             "frame, an instrument from other frames, the tracking noise\n"
+             "estimated from the data; README): K_robust (empty where the data\n"
+             "do not determine K to 10 %), K_robust_lo, K_robust_hi (its 95 %\n"
+             "interval), diverged_robust"},
     CLI_ROW_MAX_GAP(F(r), "a gap without skeletons longer than S seconds splits a\n"
                           "recording into separately fitted segments (default 1)"),
     CLI_ROW_FRAMES(F(r), "use only the first N frames (time points) of each file"),
@@ -59,9 +61,11 @@ static const cli_opt k_opts[] = {
              "and the options), e.g. after a killed run"},
     {"--strain-table", NULL, "FILE", CLI_STR, F(stable), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "write the per-strain summary as CSV (strain, n, median_K, K_25,\n"
-             "K_75, percent_diverged, failed), as the paper's Table S1"},
+             "K_75, percent_diverged, failed, unbounded, median_K_lo, median_K_hi),\n"
+             "as the paper's Table S1 with the fits' intervals"},
     {"--plot", NULL, "FILE.png", CLI_STR, F(plot), .flags = CLI_NONEMPTY, .expect = "file name",
-     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars"},
+     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars,\n"
+             "the median 95 % interval beside each"},
     {"--plot-distances", NULL, "F.png", CLI_STR, F(dplot), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "Fig.-2B-style plot: per recording, the distance travelled\n"
              "predicted at K = 7 and at no slip (K = 1e6) over that at the\n"
@@ -79,10 +83,14 @@ static const cli_cmd k_cmd = {
     ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries and other files are\n"
     "skipped) or a quoted glob pattern such as 'data/*.wcon' (expanded in name order).\n"
     "TABLE.csv gets one row per recording and worm, in input order, with columns\n"
-    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n"
-    "(diverged: 1 when no slip fits best; error: empty, or why that file failed), plus\n"
-    "K_robust,diverged_robust with --estimator robust. A summary per strain (n, median K and\n"
-    "its 25-75 % range over the non-diverged fits, % diverged) is printed on stdout.\n",
+    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,\n"
+    "  K_lo,K_hi\n"
+    "(diverged: 1 when no slip fits best; error: empty, or why that file failed; K_lo, K_hi:\n"
+    "K's 95 % interval, K_hi = inf when it has no upper bound, \"K > K_lo\", empty when the\n"
+    "recording is too short for one), plus K_robust,diverged_robust,K_robust_lo,K_robust_hi\n"
+    "with --estimator robust. A summary per strain (n, median K and its 25-75 % range over\n"
+    "the non-diverged fits, % diverged, how many intervals have no upper bound, the median\n"
+    "interval) is printed on stdout.\n",
     k_opts, CLI_NOPTS(k_opts),
     "Progress is shown on stderr when it is a terminal. The table is written atomically.\n"
     "Exit status: 0 all fitted, 1 some file failed (its row says why; the table is still\n"
@@ -95,7 +103,8 @@ typedef struct fit_row {
     int frames;
     double K, fit_error, obs, pred;
     int diverged;
-    double K_robust;
+    double K_lo, K_hi;
+    double K_robust, K_robust_lo, K_robust_hi;
     int diverged_robust;
     double d_k7, d_noslip; /* predicted distance (um) at K = 7 and at no slip (--plot-distances) */
     char err[512]; /* "" = ok */
@@ -113,6 +122,7 @@ static fit_row *add_row(file_result *fr) {
     fit_row *r = &fr->rows[fr->nrows++];
     memset(r, 0, sizeof *r);
     r->K = r->fit_error = r->obs = r->pred = r->K_robust = r->d_k7 = r->d_noslip = NAN;
+    r->K_lo = r->K_hi = r->K_robust_lo = r->K_robust_hi = NAN;
     return r;
 }
 
@@ -181,6 +191,8 @@ static void fit_file(const char *path, const cli_rft_opts *o, int robust, int di
         } else {
             r->frames = p.nrows;
             r->K = p.ratio;
+            r->K_lo = p.ratio_lo;
+            r->K_hi = p.ratio_hi;
             r->diverged = p.diverged;
             r->fit_error = p.fit_error;
             r->obs = w->posture_only ? NAN : p.obs_distance_um;
@@ -193,6 +205,8 @@ static void fit_file(const char *path, const cli_rft_opts *o, int robust, int di
                 rft_fit_result rr;
                 if (rft_fit_linear_robust(&tr, NULL, &d.fit, &rr) == WC_OK) {
                     r->K_robust = rr.value;
+                    r->K_robust_lo = rr.lo;
+                    r->K_robust_hi = rr.hi;
                     r->diverged_robust = rr.diverged;
                 } else {
                     snprintf(r->err, sizeof r->err, "%s: worm %s: the robust fit failed", path, w->id);
@@ -205,6 +219,12 @@ static void fit_file(const char *path, const cli_rft_opts *o, int robust, int di
     io_recording_free(&rec);
 }
 
+
+/* an interval bound as a CSV field: NaN empty, no bound "inf" */
+static void csv_bound(FILE *f, double v) {
+    if (isinf(v)) fputs(v > 0 ? "inf" : "-inf", f);
+    else cli_csv_num(f, v);
+}
 
 /* The rows of one file as CSV text (malloc'd, every row ends in "\n"). */
 static char *render_rows(const char *path, const file_result *fr, int robust, int dist) {
@@ -234,11 +254,19 @@ static char *render_rows(const char *path, const file_result *fr, int robust, in
         cli_csv_num(f, r->pred);
         fputc(',', f);
         cli_csv_field(f, r->err);
+        fputc(',', f);
+        csv_bound(f, r->K_lo);
+        fputc(',', f);
+        csv_bound(f, r->K_hi);
         if (robust) {
             fputc(',', f);
             cli_csv_num(f, r->K_robust);
             fputc(',', f);
             if (ok) fprintf(f, "%d", r->diverged_robust);
+            fputc(',', f);
+            csv_bound(f, r->K_robust_lo);
+            fputc(',', f);
+            csv_bound(f, r->K_robust_hi);
         }
         if (dist) {
             fputc(',', f);
@@ -250,8 +278,8 @@ static char *render_rows(const char *path, const file_result *fr, int robust, in
     }
     if (fr->nrows == 0) { /* allocation failure */
         cli_csv_field(f, path);
-        fputs(",,,,,,,,,out of memory", f);
-        if (robust) fputs(",,", f);
+        fputs(",,,,,,,,,out of memory,,", f);
+        if (robust) fputs(",,,,", f);
         if (dist) fputs(",,", f);
         fputc('\n', f);
     }
@@ -357,6 +385,7 @@ static uint64_t task_hash(const char *path, const cli_rft_opts *o, int robust, i
     snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, o->worm ? o->worm : "",
              o->max_frames, o->basis ? o->basis : "", o->max_gap_s, (int)o->method, o->body_frame, robust);
     uint64_t h = batch_hash_str(BATCH_HASH_INIT, opts);
+    h = batch_hash_str(h, "|rows with K_lo,K_hi; the WIV robust estimator"); /* the rows' format */
     if (dist) h = batch_hash_str(h, "|distances K=7,no slip");
     h = batch_hash_str(h, path);
     if (batch_hash_file(path, &h) != 0) h = batch_hash_str(h, "(unreadable)");
@@ -533,8 +562,8 @@ int cmd_fit(int argc, char **argv) {
         goto free_all;
     }
     fputs(shard.n > 0 ? "task," : "", m);
-    fputs("file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error", m);
-    fputs(robust ? ",K_robust,diverged_robust" : "", m);
+    fputs("file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_lo,K_hi", m);
+    fputs(robust ? ",K_robust,diverged_robust,K_robust_lo,K_robust_hi" : "", m);
     fputs(dplot ? ",pred_distance_K7_um,pred_distance_noslip_um\n" : "\n", m);
     for (int j = 0; j < nmine; j++) {
         const char *t = text[j] ? text[j] : "out of memory\n";

@@ -216,7 +216,7 @@ int cmd_merge(int argc, char **argv) {
     char **hf = NULL;
     int nh = batch_csv_record(&hp, &hf);
     int cs = col_index(hf, nh, "strain"), ck = col_index(hf, nh, "K"), cd = col_index(hf, nh, "diverged"),
-        ce = col_index(hf, nh, "error");
+        ce = col_index(hf, nh, "error"), cl = col_index(hf, nh, "K_lo"), cu = col_index(hf, nh, "K_hi");
     if (cs >= 0 && ck >= 0 && cd >= 0 && ce >= 0) {
         batch_fit_item *items = calloc((size_t)(nrows > 0 ? nrows : 1), sizeof *items);
         char ***fields = calloc((size_t)(nrows > 0 ? nrows : 1), sizeof(char **));
@@ -227,6 +227,7 @@ int cmd_merge(int argc, char **argv) {
                 while (q > texts[rows[r].part] && q[-1] != '\n') q--;
                 nfs[r] = batch_csv_record(&q, &fields[r]);
                 char **f = fields[r];
+                items[r].lo = items[r].hi = NAN;
                 if (nfs[r] != nh) {
                     items[r].failed = 1;
                     items[r].strain = "";
@@ -237,6 +238,8 @@ int cmd_merge(int argc, char **argv) {
                 if (f[ck][0]) cli_parse_double(f[ck], &items[r].K);
                 items[r].diverged = strcmp(f[cd], "1") == 0;
                 items[r].failed = f[ce][0] != 0;
+                if (cl >= 0) items[r].lo = batch_bound(f[cl]);
+                if (cu >= 0) items[r].hi = batch_bound(f[cu]);
             }
             batch_strain *st = NULL;
             int ns = batch_strain_summary(items, nrows, &st);

@@ -11,6 +11,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "plot.h"
+#include "plot_sweep.h"
 
 #define CMD "predict"
 #define POSTURE_ONLY_K 100.0 /* K for posture-only input when none is given (modes2movement) */
@@ -28,6 +29,9 @@ typedef struct predict_opts {
     int power_units; /* rft_power_units */
     int substeps;    /* 0 = auto */
     int scheme;      /* rft_time_scheme */
+    double window_s, window_step_s;
+    int window_robust;
+    const char *window_csv, *window_plot;
     const char *out;
     int json;
     const char *plot;
@@ -125,6 +129,20 @@ static const cli_opt k_opts[] = {
              "posture interpolated halfway through it, second order in time)\n"
              "or reference (modes2movement's frame-by-frame scheme, first\n"
              "order; with --substeps 1 the reference's numbers)"},
+    {"--window", NULL, "S", CLI_DOUBLE, P(window_s), 0, 1e6, .flags = CLI_LO_OPEN, .expect = "a window length > 0 s",
+     .help = "also fit K in sliding windows of S seconds (for recordings whose\n"
+             "behaviour changes): each window's K and its 95 % interval, into\n"
+             "--window-csv and/or --window-plot"},
+    {"--window-step", NULL, "S", CLI_DOUBLE, P(window_step_s), 0, 1e6, .flags = CLI_LO_OPEN,
+     .expect = "a step > 0 s", .help = "step between the windows' starts (default: half a window)"},
+    {"--window-robust", NULL, NULL, CLI_FLAG, P(window_robust),
+     .help = "fit the windows with the noise-robust estimator (its K is empty\n"
+             "where the data do not determine it to 10 %)"},
+    {"--window-csv", NULL, "FILE", CLI_STR, P(window_csv), .flags = CLI_NONEMPTY, .expect = "file name",
+     .help = "the windows as CSV: t0_s,t1_s,t_mid_s,frames,K,K_estimate,K_lo,K_hi,\n"
+             "diverged,resolved ('-' = stdout)"},
+    {"--window-plot", NULL, "FILE.png", CLI_STR, P(window_plot), .flags = CLI_NONEMPTY | CLI_NOT_DASH,
+     .expect = "file name", .help = "the windows' K and intervals against time"},
     CLI_ROW_BASIS(P(r), "eigenworm basis .mat for eigenworm input\n"
                         "(default: eigenWorms.mat beside FILE)"),
     {"--output", "-o", "FILE", CLI_STR, P(out), .flags = CLI_NONEMPTY, .expect = "file name",
@@ -137,7 +155,10 @@ static const cli_opt k_opts[] = {
              "frames, segments, fit_error, obs_distance_um, pred_distance_um,\n"
              "seconds, then file, worm, strain, format, fit_method, fit_evals,\n"
              "nonconverged, body_frame, posture_only, length_um, fps,\n"
-             "frames_filled, frames_dropped, heading_change_deg (the\n"
+             "frames_filled, frames_dropped, ratio_lo, ratio_hi, phi_lo, phi_hi\n"
+             "(the fitted parameter's 95 % interval; *_hi null and\n"
+             "*_hi_bounded false when it has no upper bound), interval,\n"
+             "undulation_period_s, interval_blocks, heading_change_deg (the\n"
              "integrated predicted rotation), substeps, time_scheme,\n"
              "substeps_converged, power_units, agar_pct"},
     {"--plot", NULL, "FILE.png", CLI_STR, P(plot), .flags = CLI_NONEMPTY | CLI_NOT_DASH, .expect = "file name",
@@ -179,6 +200,14 @@ static int parse_args(int argc, char **argv, predict_opts *o) {
     cli_args_free(&a);
     if (o->model == RFT_MODEL_LINEAR && power_opt)
         return cli_usage_error(CMD, "--agar, --power-units: apply to --model power only");
+    if ((o->window_csv || o->window_plot || o->window_robust || o->window_step_s > 0) && !(o->window_s > 0))
+        return cli_usage_error(CMD, "--window-csv, --window-plot, --window-step, --window-robust: need --window S");
+    if (o->window_s > 0 && !o->window_csv && !o->window_plot)
+        return cli_usage_error(CMD, "--window: give --window-csv FILE and/or --window-plot FILE.png");
+    if (o->window_s > 0 && o->model != RFT_MODEL_LINEAR)
+        return cli_usage_error(CMD, "--window: fits K of the linear model only");
+    if (o->window_csv && strcmp(o->window_csv, "-") == 0 && (o->json || (o->out && strcmp(o->out, "-") == 0)))
+        return cli_usage_error(CMD, "--window-csv: '-' (stdout) cannot be combined with --json or -o -");
     if (o->substeps > 1 && o->r.body_frame == 0)
         return cli_usage_error(CMD, "--substeps: lab-frame integration is frame by frame (use --body-frame)");
     if (o->json && o->out && strcmp(o->out, "-") == 0)
@@ -290,6 +319,38 @@ static int make_snapshots(const rft_track *tr, const rft_prediction *p, int post
     *sy = y;
     *nsnap = n;
     return 0;
+}
+
+/* "K > 244", "K 45.1-52.3", ... for a 95 % interval (NaN: none) */
+static void interval_text(char *b, size_t n, const char *name, double lo, double hi) {
+    if (isnan(lo) || isnan(hi))
+        snprintf(b, n, "no interval (the recording holds too few undulation periods)");
+    else if (isinf(hi) && !(lo > 0))
+        snprintf(b, n, "%s not determined (every value in the fitted range fits)", name);
+    else if (isinf(hi))
+        snprintf(b, n, "%s > %.4g (no upper bound)", name, lo);
+    else if (!(lo > 0))
+        snprintf(b, n, "%s < %.4g (no lower bound)", name, hi);
+    else
+        snprintf(b, n, "%s %.4g-%.4g", name, lo, hi);
+}
+
+/* the windows as CSV */
+static int write_windows(FILE *f, const rft_window_row *r, int n) {
+    fputs("t0_s,t1_s,t_mid_s,frames,K,K_estimate,K_lo,K_hi,diverged,resolved\n", f);
+    for (int i = 0; i < n; i++) {
+        fprintf(f, "%.10g,%.10g,%.10g,%d,", r[i].t0_s, r[i].t1_s, 0.5 * (r[i].t0_s + r[i].t1_s), r[i].frames);
+        cli_csv_num(f, r[i].K);
+        fputc(',', f);
+        cli_csv_num(f, r[i].estimate);
+        fputc(',', f);
+        cli_csv_num(f, r[i].lo);
+        fputc(',', f);
+        if (isinf(r[i].hi)) fputs("inf", f);
+        else cli_csv_num(f, r[i].hi);
+        fprintf(f, ",%d,%d\n", r[i].diverged, r[i].resolved);
+    }
+    return ferror(f) ? -1 : 0;
 }
 
 static int write_csv(FILE *f, const rft_prediction *p) {
@@ -427,6 +488,57 @@ int cmd_predict(int argc, char **argv) {
         }
     }
 
+    if (o.window_s > 0) {
+        rft_window_def wd = rft_window_default_def();
+        wd.window_s = o.window_s;
+        wd.step_s = o.window_step_s;
+        wd.robust = o.window_robust;
+        wd.fit.method = RFT_FIT_BRENT;
+        rft_window_row *wr = NULL;
+        int nw = 0;
+        char werr[512] = "";
+        if (rft_fit_windows(&tr, &wd, &wr, &nw, werr, sizeof werr) != WC_OK) {
+            snprintf(err, sizeof err, "%s: worm %s: --window: %s", o.file, w->id, werr);
+            goto fail;
+        }
+        int wrc = 0;
+        if (o.window_csv && strcmp(o.window_csv, "-") == 0) {
+            wrc = write_windows(stdout, wr, nw);
+        } else if (o.window_csv) {
+            io_atomic wa;
+            if (io_atomic_open(&wa, o.window_csv, err, sizeof err) != WC_OK) wrc = -2;
+            else if (write_windows(wa.f, wr, nw) != 0) {
+                io_atomic_abort(&wa);
+                snprintf(err, sizeof err, "%s: write failed", o.window_csv);
+                wrc = -2;
+            } else if (io_atomic_commit(&wa, err, sizeof err) != WC_OK) wrc = -2;
+        }
+        if (wrc == 0 && o.window_plot) {
+            plot_window_point *pp = malloc(sizeof *pp * (size_t)(nw > 0 ? nw : 1));
+            io_atomic wa;
+            char title[600], perr[256];
+            snprintf(title, sizeof title, "%s: K in %g s windows%s", cli_basename(o.file), o.window_s,
+                     o.window_robust ? " (robust estimator)" : "");
+            if (!pp) {
+                snprintf(err, sizeof err, "out of memory");
+                wrc = -2;
+            } else {
+                for (int i = 0; i < nw; i++)
+                    pp[i] = (plot_window_point){0.5 * (wr[i].t0_s + wr[i].t1_s), wr[i].estimate, wr[i].lo, wr[i].hi,
+                                                wr[i].resolved};
+                if (io_atomic_open(&wa, o.window_plot, err, sizeof err) != WC_OK) wrc = -2;
+                else if (plot_window_png(pp, nw, title, wa.f, perr, sizeof perr) != 0) {
+                    io_atomic_abort(&wa);
+                    snprintf(err, sizeof err, "%s: %s", o.window_plot, perr);
+                    wrc = -2;
+                } else if (io_atomic_commit(&wa, err, sizeof err) != WC_OK) wrc = -2;
+            }
+            free(pp);
+        }
+        free(wr);
+        if (wrc != 0) goto fail;
+    }
+
     if (o.out) {
         if (io_atomic_open(&csv, o.out, err, sizeof err) != WC_OK) goto fail;
         csv_open = 1;
@@ -495,6 +607,30 @@ int cmd_predict(int argc, char **argv) {
         cli_json_int(g, tr.nfilled);
         cli_json_key(g, "frames_dropped");
         cli_json_int(g, tr.ndropped);
+        {
+            const int lin = pred.model == RFT_MODEL_LINEAR;
+            const double lo[2] = {lin ? pred.ratio_lo : NAN, lin ? NAN : pred.phi_lo};
+            const double hi[2] = {lin ? pred.ratio_hi : NAN, lin ? NAN : pred.phi_hi};
+            const char *kl[2] = {"ratio_lo", "phi_lo"}, *kh[2] = {"ratio_hi", "phi_hi"};
+            const char *kb[2] = {"ratio_hi_bounded", "phi_hi_bounded"};
+            for (int j = 0; j < 2; j++) {
+                cli_json_key(g, kl[j]);
+                cli_json_num(g, lo[j]);
+                cli_json_key(g, kh[j]);
+                cli_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
+                cli_json_key(g, kb[j]);
+                if (isnan(hi[j])) cli_json_str(g, NULL);
+                else cli_json_bool(g, isfinite(hi[j]));
+            }
+            char it[160];
+            interval_text(it, sizeof it, lin ? "K" : "phi", lo[lin ? 0 : 1], hi[lin ? 0 : 1]);
+            cli_json_key(g, "interval");
+            cli_json_str(g, fitted ? it : NULL);
+            cli_json_key(g, "undulation_period_s");
+            cli_json_num(g, pred.period_s);
+            cli_json_key(g, "interval_blocks");
+            cli_json_int(g, pred.nblocks);
+        }
         cli_json_key(g, "heading_change_deg");
         cli_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
         cli_json_key(g, "substeps");
@@ -535,6 +671,14 @@ int cmd_predict(int argc, char **argv) {
         if (pred.model == RFT_MODEL_POWER && pred.nonconverged)
             printf("; Newton did not converge in %d frame%s", pred.nonconverged, pred.nonconverged == 1 ? "" : "s");
         printf("\n");
+        if (fitted) {
+            const int lin = pred.model == RFT_MODEL_LINEAR;
+            char it[160];
+            interval_text(it, sizeof it, lin ? "K" : "phi", lin ? pred.ratio_lo : pred.phi_lo,
+                          lin ? pred.ratio_hi : pred.phi_hi);
+            printf("95 %% interval: %s; %d blocks of %.2f s (undulation period %.2f s)\n", it, pred.nblocks,
+                   pred.block_s, pred.period_s);
+        }
         if (!w->posture_only)
             printf("path length: observed %.1f um, predicted %.1f um (%.1f %%); %s integration\n",
                    pred.obs_distance_um, pred.pred_distance_um,

@@ -321,8 +321,8 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
     if (W > 6000) W = 6000;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < nb; i++) {
-        double v[3] = {b[i].q25, b[i].median, b[i].q75};
-        for (int k = 0; k < 3; k++)
+        double v[5] = {b[i].q25, b[i].median, b[i].q75, b[i].ci_lo, b[i].ci_hi};
+        for (int k = 0; k < 5; k++)
             if (v[k] > 0 && isfinite(v[k])) lo = fmin(lo, v[k]), hi = fmax(hi, v[k]);
     }
     if (!isfinite(lo)) lo = 1, hi = 100;
@@ -346,16 +346,83 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
             cairo_arc(cr, x, ax_y(&a, b[i].median), 4, 0, 2 * M_PI);
             cairo_fill(cr);
         }
+        if (!isnan(b[i].ci_hi) && !isnan(b[i].ci_lo)) { /* the median 95 % interval, beside the bar */
+            double ylo = b[i].ci_lo > 0 ? ax_y(&a, fmax(b[i].ci_lo, pow(10, l0))) : a.py1;
+            double yhi = isfinite(b[i].ci_hi) ? ax_y(&a, fmin(b[i].ci_hi, pow(10, l1))) : a.py0;
+            cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+            cairo_set_line_width(cr, 1.5);
+            cairo_move_to(cr, x + 11, ylo);
+            cairo_line_to(cr, x + 11, yhi);
+            cairo_stroke(cr);
+            if (!isfinite(b[i].ci_hi)) { /* no upper bound: an arrow */
+                cairo_move_to(cr, x + 8, yhi + 6);
+                cairo_line_to(cr, x + 11, yhi);
+                cairo_line_to(cr, x + 14, yhi + 6);
+                cairo_stroke(cr);
+            }
+        }
         cairo_set_source_rgb(cr, 0, 0, 0);
         cairo_set_font_size(cr, 11);
         cairo_save(cr);
         cairo_translate(cr, x, a.py1 + 6);
         cairo_rotate(cr, M_PI / 2.5);
         char lab[160];
-        snprintf(lab, sizeof lab, "%s (%d)", b[i].strain ? b[i].strain : "?", b[i].n);
+        if (b[i].nunbounded > 0)
+            snprintf(lab, sizeof lab, "%s (%d, %d unbounded)", b[i].strain ? b[i].strain : "?", b[i].n, b[i].nunbounded);
+        else
+            snprintf(lab, sizeof lab, "%s (%d)", b[i].strain ? b[i].strain : "?", b[i].n);
         cairo_move_to(cr, 0, 4);
         cairo_show_text(cr, lab);
         cairo_restore(cr);
+    }
+    return finish(sf, cr, f, err, errlen);
+}
+
+int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *f, char *err, size_t errlen) {
+    const int W = 800, H = 480;
+    double lo = INFINITY, hi = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        double v[3] = {p[i].K, p[i].lo, p[i].hi};
+        for (int k = 0; k < 3; k++)
+            if (v[k] > 0 && isfinite(v[k])) lo = fmin(lo, v[k]), hi = fmax(hi, v[k]);
+        if (isfinite(p[i].t_s)) t0 = fmin(t0, p[i].t_s), t1 = fmax(t1, p[i].t_s);
+    }
+    if (!isfinite(lo)) lo = 1, hi = 100;
+    if (!isfinite(t0)) t0 = 0, t1 = 1;
+    if (t1 <= t0) t1 = t0 + 1;
+    double l0 = floor(log10(lo) - 0.05), l1 = ceil(log10(hi) + 0.05);
+    if (l1 <= l0) l1 = l0 + 1;
+    const double pad = 0.04 * (t1 - t0);
+    cairo_surface_t *sf;
+    cairo_t *cr = page(W, H, title, 15, 12, &sf);
+    axes a = {80, W - 20.0, 50, H - 60.0, t0 - pad, t1 + pad, l0, l1, 1};
+    draw_axes(cr, &a, "time (window middle), s", "drag ratio K", 0);
+    for (int i = 0; i < n; i++) {
+        double x = ax_x(&a, p[i].t_s);
+        if (!isnan(p[i].lo) && !isnan(p[i].hi)) {
+            double ylo = p[i].lo > 0 ? ax_y(&a, fmax(p[i].lo, pow(10, l0))) : a.py1;
+            double yhi = isfinite(p[i].hi) ? ax_y(&a, fmin(p[i].hi, pow(10, l1))) : a.py0;
+            cairo_set_source_rgb(cr, 0.25, 0.25, 0.25);
+            cairo_set_line_width(cr, 1.5);
+            cairo_move_to(cr, x, ylo);
+            cairo_line_to(cr, x, yhi);
+            cairo_stroke(cr);
+            if (!isfinite(p[i].hi)) {
+                cairo_move_to(cr, x - 3, yhi + 6);
+                cairo_line_to(cr, x, yhi);
+                cairo_line_to(cr, x + 3, yhi + 6);
+                cairo_stroke(cr);
+            }
+        }
+        if (p[i].K > 0 && isfinite(p[i].K)) {
+            cairo_set_source_rgb(cr, 0.8, 0.1, 0.1);
+            cairo_arc(cr, x, ax_y(&a, fmin(fmax(p[i].K, pow(10, l0)), pow(10, l1))), 4, 0, 2 * M_PI);
+            if (p[i].resolved) cairo_fill(cr);
+            else {
+                cairo_set_line_width(cr, 1.5);
+                cairo_stroke(cr);
+            }
+        }
     }
     return finish(sf, cr, f, err, errlen);
 }

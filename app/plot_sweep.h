@@ -40,12 +40,27 @@ typedef struct plot_strain_bar {
     const char *strain;
     double median, q25, q75; /* K */
     int n;
+    double ci_lo, ci_hi;     /* the median 95 % interval of the strain's fits (NaN: none; ci_hi
+                                INFINITY: no upper bound) */
+    int nunbounded;          /* fits whose interval has no upper bound */
 } plot_strain_bar;
 
 /* Strains (in the given order, e.g. by median K) along x, K on a log y axis: a bar for the
- * 25-75 % range and a dot at the median of each. Writes PNG to f; 0 or -1 with err. */
+ * 25-75 % range and a dot at the median of each, beside it a line for the median 95 % interval
+ * (an arrow at the top when it has no upper bound), labelled "strain (n, u unbounded)". Writes
+ * PNG to f; 0 or -1 with err. */
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen);
+
+/* K in sliding windows (`wormcrawl predict --window`): per window its middle time (s), the
+ * estimate and its 95 % interval (NaN: none; hi INFINITY: no upper bound, an arrow), and
+ * whether it is a resolved value (a filled dot; an open one where only the estimate exists). K
+ * on a log axis against time. Writes PNG to f; 0 or -1 with err. */
+typedef struct plot_window_point {
+    double t_s, K, lo, hi;
+    int resolved;
+} plot_window_point;
+int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *f, char *err, size_t errlen);
 
 /* One recording of a Fig.-2B plot. */
 typedef struct plot_dist_point {

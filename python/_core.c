@@ -305,6 +305,9 @@ static PyObject *py_predict(PyObject *self, PyObject *args, PyObject *kw) {
         !put_f(d, "length_um", trlen) && !put_f(d, "dt_s", dt) &&
         !put_f(d, "ratio_robust", robust ? rr.value : NAN) &&
         !put_b(d, "diverged_robust", robust && rr.diverged) &&
+        !put_f(d, "ratio_lo", p->ratio_lo) && !put_f(d, "ratio_hi", p->ratio_hi) &&
+        !put_f(d, "phi_lo", p->phi_lo) && !put_f(d, "phi_hi", p->phi_hi) &&
+        !put_f(d, "undulation_period_s", p->period_s) && !put_i(d, "interval_blocks", p->nblocks) &&
         !put_f(d, "ratio_robust_estimate", robust ? ri.estimate : NAN) &&
         !put_f(d, "ratio_robust_lo", robust ? rr.lo : NAN) && !put_f(d, "ratio_robust_hi", robust ? rr.hi : NAN)) {
         result = d;

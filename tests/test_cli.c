@@ -901,10 +901,10 @@ static void t_fit_table(void **s) {
     free(x2);
     csv_table t;
     csv_parse(x1, &t);
-    assert_int_equal(t.ncols, 10);
+    assert_int_equal(t.ncols, 12);
     const char *hdr[] = {"file", "worm", "strain", "frames", "K", "diverged", "fit_error",
-                         "obs_distance_um", "pred_distance_um", "error"};
-    for (int i = 0; i < 10; i++) assert_string_equal(t.cell[0][i], hdr[i]);
+                         "obs_distance_um", "pred_distance_um", "error", "K_lo", "K_hi"};
+    for (int i = 0; i < 12; i++) assert_string_equal(t.cell[0][i], hdr[i]);
     assert_int_equal(t.nrows, 1 + 4 + (wt2 ? 1 : 0));
     /* input order */
     assert_string_equal(t.cell[1][0], a);

@@ -14,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <yajl/yajl_tree.h>
+
 #include "io/io.h"
 #include "rft/rft.h"
 #include "synth.h"
@@ -194,12 +196,77 @@ static void t_windows_see_the_change(void **state) {
     check_windows(1.0, 1);
 }
 
+static yajl_val json_of(const char *cmd) {
+    char *out = NULL;
+    assert_int_equal(tu_run(cmd, &out), 0);
+    yajl_val v = yajl_tree_parse(out, NULL, 0);
+    assert_non_null(v);
+    free(out);
+    return v;
+}
+
+static yajl_val jkey(yajl_val v, const char *k) {
+    const char *path[] = {k, NULL};
+    return yajl_tree_get(v, path, yajl_t_any);
+}
+
+/* The CLI: predict's JSON and text give the interval; --window writes its CSV and plot; fit's
+ * table and strain summary carry and count the intervals; options that need --window say so. */
+static void t_cli(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(shared, "wt2/CB4853_short_features.mat");
+    char path[4096], cmd[8192]; /* tu_shared's buffer is reused by tu_tmppath */
+    snprintf(path, sizeof path, "%s", shared);
+    snprintf(cmd, sizeof cmd, "'%s' predict '%s' --json", tu_cli(), path);
+    yajl_val v = json_of(cmd);
+    assert_true(YAJL_GET_DOUBLE(jkey(v, "ratio_lo")) > 10);
+    assert_true(YAJL_IS_NULL(jkey(v, "ratio_hi")));
+    assert_true(YAJL_IS_FALSE(jkey(v, "ratio_hi_bounded")));
+    const char *itext = YAJL_GET_STRING(jkey(v, "interval"));
+    assert_non_null(itext);
+    assert_non_null(strstr(itext, "K > "));
+    assert_true(YAJL_GET_INTEGER(jkey(v, "interval_blocks")) >= 4);
+    yajl_tree_free(v);
+    char wcsv[1024], wpng[1024], tab[1024], st[1024], errp[1024];
+    snprintf(wcsv, sizeof wcsv, "%s", tu_tmppath("win.csv"));
+    snprintf(wpng, sizeof wpng, "%s", tu_tmppath("win.png"));
+    snprintf(tab, sizeof tab, "%s", tu_tmppath("fit_iv.csv"));
+    snprintf(st, sizeof st, "%s", tu_tmppath("fit_iv_strains.csv"));
+    snprintf(errp, sizeof errp, "%s", tu_tmppath("iv.err"));
+    assert_int_equal(tu_cli_run(errp, "predict '%s' --window 8 --window-step 4 --window-csv '%s' --window-plot '%s'", path,
+                                wcsv, wpng),
+                     0);
+    tu_csv c;
+    assert_int_equal(tu_csv_load(wcsv, &c), 0);
+    assert_int_equal(c.nrows, 3); /* 16.6 s: windows at 0, 4, 8 s */
+    assert_true(tu_csv_get(&c, 1, "t0_s") > 3.9 && tu_csv_get(&c, 1, "t0_s") < 4.1);
+    tu_csv_free(&c);
+    assert_true(tu_png_width(wpng) >= 400);
+    assert_int_equal(tu_cli_run(errp, "predict '%s' --window-csv '%s'", path, wcsv), 2);
+    char *e = tu_read_file(errp, NULL);
+    assert_non_null(strstr(e, "need --window"));
+    free(e);
+    assert_int_equal(tu_cli_run(errp, "predict '%s' --window 5", path), 2);
+    assert_int_equal(tu_cli_run(NULL, "fit '%s' -o '%s' --strain-table '%s'", path, tab, st), 0);
+    assert_int_equal(tu_csv_load(tab, &c), 0);
+    assert_true(tu_csv_get(&c, 0, "K_lo") > 10);
+    assert_false(isfinite(tu_csv_get(&c, 0, "K_hi"))); /* "inf" in the file: no upper bound */
+    tu_csv_free(&c);
+    char *t = tu_read_file(tab, NULL);
+    assert_non_null(strstr(t, ",inf\n"));
+    free(t);
+    assert_int_equal(tu_csv_load(st, &c), 0);
+    assert_true(tu_csv_get(&c, 0, "unbounded") == 1);
+    tu_csv_free(&c);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_t_quantiles),
         cmocka_unit_test(t_profile_known_answer),
         cmocka_unit_test(t_cb4853_unbounded),
         cmocka_unit_test(t_windows_see_the_change),
+        cmocka_unit_test(t_cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -73,8 +73,12 @@ static void t_fit_dir_shards_merge(void **s) {
     tu_csv c;
     assert_int_equal(tu_csv_load(full, &c), 0);
     assert_int_equal(c.nrows, NREC + 1 + (wt2 ? 1 : 0));
-    assert_int_equal(tu_csv_col(&c, "K_robust"), 10);
-    assert_int_equal(tu_csv_col(&c, "diverged_robust"), 11);
+    assert_int_equal(tu_csv_col(&c, "K_lo"), 10);
+    assert_int_equal(tu_csv_col(&c, "K_hi"), 11);
+    assert_int_equal(tu_csv_col(&c, "K_robust"), 12);
+    assert_int_equal(tu_csv_col(&c, "diverged_robust"), 13);
+    assert_int_equal(tu_csv_col(&c, "K_robust_lo"), 14);
+    assert_int_equal(tu_csv_col(&c, "K_robust_hi"), 15);
     for (int r = 0; r < NREC; r++) { /* name order: rec_005 ... rec_080, then rec_broken */
         assert_non_null(strstr(c.label[r], "rec_"));
         double K = tu_csv_get(&c, r, "K"), Kr = tu_csv_get(&c, r, "K_robust");
@@ -89,7 +93,7 @@ static void t_fit_dir_shards_merge(void **s) {
     tu_csv_free(&c);
     /* the strain table: synthetic CSVs have no strain: one "(unknown)" row, n = 5, 1 failed */
     char *st = slurp(sfull);
-    assert_int_equal(strncmp(st, "strain,n,median_K,K_25,K_75,percent_diverged,failed\n", 52), 0);
+    assert_int_equal(strncmp(st, "strain,n,median_K,K_25,K_75,percent_diverged,failed,unbounded,median_K_lo,median_K_hi\n", 85), 0);
     if (wt2) assert_non_null(strstr(st, "\nCB4853,1,"));
     free(st);
     assert_int_equal(tu_csv_load(sfull, &c), 0);

@@ -213,12 +213,42 @@ static void t_um_or_mm(void **state) {
     sim_recording_free(&r);
 }
 
+/* predict's options for the power law: the JSON says which units and agar were used; the
+ * options are refused for the linear model and outside Rabets' table. */
+static void t_cli_options(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(path, "wt2/CB4853_short.wcon");
+    char cmd[4096], *out = NULL;
+    snprintf(cmd, sizeof cmd, "'%s' predict '%s' --model power --agar 3 --power-units body-per-frame --json", tu_cli(), path);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    yajl_val v = yajl_tree_parse(out, NULL, 0);
+    assert_non_null(v);
+    const char *ku[] = {"power_units", NULL}, *ka[] = {"agar_pct", NULL};
+    assert_string_equal(YAJL_GET_STRING(yajl_tree_get(v, ku, yajl_t_string)), "body-per-frame");
+    assert_true(YAJL_GET_DOUBLE(yajl_tree_get(v, ka, yajl_t_number)) == 3);
+    yajl_tree_free(v);
+    free(out);
+    char errp[1024];
+    snprintf(errp, sizeof errp, "%s", tu_tmppath("power_opts.err"));
+    const char *bad[][2] = {{"--agar 7 --model power", "1..6"},
+                            {"--agar 2", "apply to --model power only"},
+                            {"--power-units metric --model power", "physical"}};
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(tu_cli_run(errp, "predict '%s' %s", path, bad[i][0]), 2);
+        char *e = tu_read_file(errp, NULL);
+        assert_non_null(e);
+        assert_non_null(strstr(e, bad[i][1]));
+        free(e);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_rabets_table),
         cmocka_unit_test(t_scene_medium),
         cmocka_unit_test(t_sim_frame_rate),
         cmocka_unit_test(t_um_or_mm),
+        cmocka_unit_test(t_cli_options),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

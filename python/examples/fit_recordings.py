@@ -6,7 +6,7 @@
 Each DIR is searched recursively (names in byte order; hidden entries skipped) for .wcon .zip
 .mat .hdf5 .h5 .csv .npy .json files; a plain file is used as it is. One row per recording and
 worm, in input order whatever -j: file,worm,strain,frames,K,diverged,fit_error,
-obs_distance_um,pred_distance_um,error -- the table `wormcrawl fit DIR -o table.csv` writes,
+obs_distance_um,pred_distance_um,error,K_lo,K_hi (K's 95 % interval, "inf": no upper bound) -- the table `wormcrawl fit DIR -o table.csv` writes,
 byte for byte (tested: python/tests/test_example.py). A file that cannot be read or fitted gets
 a row whose error column says why; the others still complete. Files run in parallel threads
 (-j, default 2): the library releases the GIL while it reads and fits.
@@ -21,7 +21,7 @@ import wormcrawl
 
 EXTENSIONS = (".wcon", ".zip", ".mat", ".hdf5", ".h5", ".csv", ".npy", ".json")
 COLUMNS = ["file", "worm", "strain", "frames", "K", "diverged", "fit_error", "obs_distance_um",
-           "pred_distance_um", "error"]
+           "pred_distance_um", "error", "K_lo", "K_hi"]
 
 
 def recordings(inputs):
@@ -47,24 +47,30 @@ def num(v):
     return f"{v:.10g}" if v == v and abs(v) != float("inf") else ""
 
 
+def bound(v):
+    """An interval bound as the CLI writes it: "inf" for no bound, empty for none."""
+    return "inf" if v == float("inf") else num(v)
+
+
 def fit_file(path, frames):
     """The table rows of one file (every worm); problems become error rows."""
     try:
         rec = wormcrawl.read(path, frames=frames)
     except wormcrawl.Error as e:
-        return [[path, "", "", "", "", "", "", "", "", str(e)]]
+        return [[path, "", "", "", "", "", "", "", "", str(e), "", ""]]
     if not rec.worms:
-        return [[path, "", "", "", "", "", "", "", "", f"{path}: no worms in the file"]]
+        return [[path, "", "", "", "", "", "", "", "", f"{path}: no worms in the file", "", ""]]
     rows = []
     for w in rec.worms:
         try:
             f = wormcrawl.fit(w)
         except wormcrawl.Error as e:
-            rows.append([path, w.id, rec.strain, "", "", "", "", "", "", str(e)])
+            rows.append([path, w.id, rec.strain, "", "", "", "", "", "", str(e), "", ""])
             continue
         obs = float("nan") if w.posture_only else f["obs_distance_um"]
         rows.append([path, w.id, rec.strain, str(f["frames"]), num(f["K"]), str(int(f["diverged"])),
-                     num(f["fit_error"]), num(obs), num(f["pred_distance_um"]), ""])
+                     num(f["fit_error"]), num(obs), num(f["pred_distance_um"]), "",
+                     bound(f["K_lo"]), bound(f["K_hi"])])
     return rows
 
 
@@ -87,7 +93,7 @@ def main(argv=None):
         for rows in results:
             w.writerows(rows)
     os.replace(tmp, a.output)
-    failed = sum(1 for rows in results for r in rows if r[-1])
+    failed = sum(1 for rows in results for r in rows if r[9])
     print(f"{sum(map(len, results))} rows ({failed} failed) -> {a.output}", file=sys.stderr)
     return 1 if failed else 0
 

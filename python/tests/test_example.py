@@ -1,4 +1,5 @@
 """python/examples/fit_recordings.py writes the table `wormcrawl fit DIR` writes, byte for byte."""
+import csv
 import os
 import subprocess
 import sys
@@ -34,4 +35,4 @@ def test_fit_a_directory_like_the_cli(tmp_path):
     assert a == b
     rows = a.splitlines()
     assert len(rows) == 1 + 5 and rows[0].startswith("file,worm,strain,frames,K,")
-    assert sum(1 for l in rows[1:] if l.endswith(",")) == 3   # three fitted, two error rows
+    assert sum(1 for l in rows[1:] if not next(csv.reader([l]))[9]) == 3   # three fitted, two error rows

@@ -255,6 +255,8 @@ def fit(data, *, worm=None, model="linear", method="brent", robust=False, max_ga
     determine K to 10 %, its 95 % interval K_robust_lo, K_robust_hi (hi = inf: "K > lo") and its
     K_robust_estimate (given also when not resolved). Returns a dict: worm, K (NaN for the power
     law), phi (NaN for the linear model), diverged (no slip fits best: K is the bracket's end),
+    K_lo, K_hi (phi_lo, phi_hi): the fitted parameter's 95 % interval (the objective's profile
+    calibrated by blocks of one undulation period; hi = inf: no upper bound; NaN: too short),
     fit_error, fit_evals, frames, segments, obs_distance_um, pred_distance_um, nonconverged, and
     with robust=True K_robust, K_robust_lo, K_robust_hi, K_robust_estimate, diverged_robust."""
     w = _one_worm(data, worm, frames, basis)
@@ -266,6 +268,7 @@ def fit(data, *, worm=None, model="linear", method="brent", robust=False, max_ga
     d = _run(w, model=model, ratio="fit" if lin else 1.0, phi=1.0 if lin else "fit", method=method,
              max_gap=max_gap, body_frame=body_frame, robust=robust)
     out = {"worm": w.id, "K": d["ratio"], "phi": d["phi"], "diverged": d["diverged"],
+           "K_lo": d["ratio_lo"], "K_hi": d["ratio_hi"], "phi_lo": d["phi_lo"], "phi_hi": d["phi_hi"],
            "fit_error": d["fit_error"], "fit_evals": d["fit_evals"], "frames": d["frames"],
            "segments": d["segments"], "obs_distance_um": d["obs_distance_um"],
            "pred_distance_um": d["pred_distance_um"], "nonconverged": d["nonconverged"]}
