@@ -42,14 +42,14 @@ endif()
 # One folder per module; its public header is <folder>/<module>.h, everything else is private
 # (<folder>/*_priv.h). Everything includes headers by their path from the repository root
 # ("rft/rft.h"), the only directory on the include path; installed headers keep their folders.
-set(WC_MODULE_DIRS base rft io sim neuro scenes render movie)
+set(WC_MODULE_DIRS base rft io sim neuro scenes render movie plot predict batch)
 set(WC_LIB_SOURCES)
 foreach(d ${WC_MODULE_DIRS})
   file(GLOB _src CONFIGURE_DEPENDS ${d}/*.c)
   list(APPEND WC_LIB_SOURCES ${_src})
 endforeach()
 set(WC_PUBLIC_HEADERS wormcrawl.h)
-foreach(h base/base.h rft/rft.h io/io.h sim/sim.h neuro/neuro.h scenes/scene.h render/render.h movie/movie.h)
+foreach(h base/base.h rft/rft.h io/io.h sim/sim.h neuro/neuro.h scenes/scene.h render/render.h movie/movie.h plot/plot.h predict/predict.h batch/batch.h)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${h})
     list(APPEND WC_PUBLIC_HEADERS ${h})
   endif()
@@ -71,7 +71,7 @@ target_compile_options(wormcrawl_objects PRIVATE ${WC_WARN} -fopenmp-simd -fno-m
 target_include_directories(wormcrawl_objects PRIVATE ${OSMESA_INCLUDE_DIRS})
 # What the library links, as PREFIX:module of the pkg_check_modules calls above: the one list
 # behind the link line, wormcrawl.pc's Requires and wormcrawlConfig.cmake's static target.
-set(WC_LIB_PC YAJL:yajl MATIO:matio HDF5:hdf5 LIBZIP:libzip ODE:ode INIH:inih LIBPNG:libpng)
+set(WC_LIB_PC YAJL:yajl MATIO:matio HDF5:hdf5 LIBZIP:libzip ODE:ode INIH:inih LIBPNG:libpng CAIRO:cairo)
 set(WC_LIB_DEPS)
 set(WC_LIB_PC_MODULES)
 foreach(d ${WC_LIB_PC})
@@ -93,6 +93,9 @@ foreach(t wormcrawl_objects wormcrawl wormcrawl_static)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${t} PRIVATE ${WC_LIB_DEPS})
 endforeach()
+# every symbol the shared library uses is resolved by what it links (a dependency missing from
+# WC_LIB_PC fails here rather than in the program that loads it)
+target_link_options(wormcrawl PRIVATE -Wl,--no-undefined)
 add_library(wormcrawl::wormcrawl ALIAS wormcrawl)
 add_library(wormcrawl::wormcrawl_static ALIAS wormcrawl_static)
 # The simdjson fast path for WCON (io/wcon_fast.cpp, the project's only C++): a module that
@@ -126,7 +129,7 @@ file(GLOB WC_APP_SOURCES CONFIGURE_DEPENDS app/*.c)
 add_executable(wormcrawl_cli ${WC_APP_SOURCES})
 set_target_properties(wormcrawl_cli PROPERTIES OUTPUT_NAME wormcrawl)
 target_compile_options(wormcrawl_cli PRIVATE ${WC_WARN})
-target_link_libraries(wormcrawl_cli PRIVATE wormcrawl_static PkgConfig::CAIRO PkgConfig::YAJL OpenMP::OpenMP_C m)
+target_link_libraries(wormcrawl_cli PRIVATE wormcrawl_static PkgConfig::YAJL OpenMP::OpenMP_C m)
 
 # ---- install -----------------------------------------------------------------
 # lib/libwormcrawl.so + .a, include/wormcrawl/**/*.h, bin/wormcrawl, lib/pkgconfig/wormcrawl.pc

@@ -1,12 +1,20 @@
-/* batch.h — helpers for the batch commands (sweep, fit, merge): shards of a task list, content
- * hashes, the resume journal (OUT.csv.done), a small CSV record reader and the per-strain summary
- * of fit tables (Keaveny & Brown 2017, Table S1). */
-#ifndef WC_APP_BATCH_H
-#define WC_APP_BATCH_H
+/* batch.h — the task lists of the batch commands (sweep, fit, merge) as library calls: shards of a
+ * task list, content hashes, the resume journal (OUT.csv.done), a small CSV record reader, the
+ * sweep's tasks, table and figure, the merge of shard tables and the per-strain summary of fit
+ * tables (Keaveny & Brown 2017, Table S1). The callers run the tasks in parallel (each task is
+ * independent and deterministic) and write the rows in task order. Nothing here prints. */
+#ifndef WORMCRAWL_BATCH_H
+#define WORMCRAWL_BATCH_H
 
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+
+#include "scenes/scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* ---- shards ----------------------------------------------------------------------------
  * "--shard K/N": task i (0-based, in task order) belongs to shard K when i mod N == K mod N.
@@ -19,7 +27,7 @@ typedef struct batch_shard {
 
 /* Parse "K/N" or "slurm"; 0 on success, -1 with a message in err. */
 int batch_shard_parse(const char *s, batch_shard *sh, char *err, size_t errlen);
-/* The same as a cli_table CLI_CALL parser (field = a batch_shard). */
+/* The same with a void * shard (the shape of the CLI's option-table parsers). */
 int batch_shard_opt(void *shard, const char *s, char *err, size_t errlen);
 /* Does task i belong to the shard? */
 int batch_shard_has(const batch_shard *sh, int i);
@@ -50,6 +58,11 @@ const char *batch_journal_find(const batch_journal *j, uint64_t hash);
 int batch_journal_append(FILE *f, uint64_t hash, const char *text);
 /* Free a journal. */
 void batch_journal_free(batch_journal *j);
+/* Start the journal of the table written to path (nothing for "-"): with resume, load the last
+ * run's complete records into *j; open path.done afresh and write those records back (a record
+ * cut short is dropped). *jf is NULL when the journal cannot be written (note says so; the run
+ * goes on). -1 when out of memory (note). */
+int batch_journal_begin(const char *table, int resume, batch_journal *j, FILE **jf, char *note, size_t notelen);
 
 /* ---- CSV ---------------------------------------------------------------------------------- */
 
@@ -58,6 +71,44 @@ void batch_journal_free(batch_journal *j);
 int batch_csv_record(const char **p, char ***fields);
 /* Free fields returned by batch_csv_record. */
 void batch_csv_free(char **fields, int n);
+
+/* ---- sweep tasks ----------------------------------------------------------------------------------
+ * A sweep's table: [task,] one column per swept key (scene_grid_column), then
+ * mean_speed_um_s,slip,frequency_hz,wavelength_body_lengths,amplitude,heading_change_deg,
+ * wall_seconds,error; one row per task in task order. */
+
+/* Run one task's scene (scene_run) and return the measure part of its row (malloc'd, from
+ * mean_speed_um_s to error, ending in "\n"; wall_seconds empty unless timing); *failed = 1 when
+ * the row holds an error. NULL when out of memory. */
+char *batch_sweep_run(const scene *sc, int timing, int *failed);
+/* Parse the measure part back: m[0..4] = speed, slip, frequency, wavelength, amplitude (NaN when
+ * empty); *failed = 1 when the row holds an error. */
+void batch_sweep_measures(const char *measures, double m[5], int *failed);
+/* The journal key of a task: a hash of the program version and the effective scene. */
+uint64_t batch_sweep_hash(const scene *sc);
+/* The header line, and the row of task i of ntasks (measures NULL: an out-of-memory row). */
+void batch_sweep_header(FILE *f, const scene_grid *g, int sharded);
+void batch_sweep_row(FILE *f, const scene_grid *g, long task, long ntasks, int sharded, const char *measures);
+/* The drag ratio at which a scene's linear drag has the normal coefficient of a medium of
+ * viscosity mu (Pa s): RFT drag is proportional to viscosity, with C_n = 5.2e-3 N s/m^2 in
+ * buffer (1 mPa s; Boyle, Berri & Cohen 2012), and the scene's normal coefficient is
+ * K alpha_t(K) with alpha_t(K) = alpha_t_Ns_m2 (K / ratio_ref)^alpha_t_exponent. NaN when the
+ * drag law is not linear or no K in [1, 1e4] fits. */
+double batch_ratio_for_viscosity(const sim_drag_def *d, double mu);
+/* The sweep figure (plot_sweep_png) of tasks[0..n-1] with their measure parts rows[], written
+ * atomically to path: slip and speed against K, one series per value of the other swept keys,
+ * with frequency and wavelength panels and Fang-Yen et al. 2010's gait when proprioception is on
+ * (note: why Fang-Yen's media are missing, or ""). 0, or -1 with err. */
+int batch_sweep_plot(const char *path, const scene *base, const scene_grid *g, const long *tasks, int n,
+                     char **rows, char *note, size_t notelen, char *err, size_t errlen);
+
+/* ---- merging shard tables ----------------------------------------------------------------------- */
+
+/* Join the tables written by `sweep --shard` / `fit --shard` (first column task = "i/T"): the
+ * parts must share one header and one T and together hold every task exactly once (in any order
+ * of parts). *out (malloc'd, *outlen bytes) is the table of an unsharded run: the header and the
+ * rows in task order without the task column. 0, or -1 with "PART:LINE: what" in err. */
+int batch_merge(const char *const *parts, int nparts, char **out, size_t *outlen, char *err, size_t errlen);
 
 /* ---- per-strain summary of fit tables ------------------------------------------------------- */
 typedef struct batch_fit_item {
@@ -89,14 +140,18 @@ void batch_strain_print(FILE *f, const batch_strain *s, int n);
  * median_K_hi. 0 on success. */
 int batch_strain_write_csv(FILE *f, const batch_strain *s, int n);
 
+/* A K interval bound from a table field: "" NaN, "inf" INFINITY, else the number. */
+double batch_bound(const char *field);
 /* The per-strain summary of a whole fit table (CSV text with a header naming strain, K,
  * diverged and error, and K_lo, K_hi when it has them). Returns the count of strains (*out
  * malloc'd), -1 on error. */
-/* A K interval bound from a table field: "" NaN, "inf" INFINITY, else the number. */
-double batch_bound(const char *field);
 int batch_table_strains(const char *table, batch_strain **out);
 /* Write the strain table (CSV, when table is not NULL) and the Fig.-3A plot (PNG, strains
- * ordered by median K, when plot is not NULL), atomically; prints errors on stderr, 0 or -1. */
-int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot);
+ * ordered by median K, when plot is not NULL), atomically; 0, or -1 with the message in err. */
+int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot, char *err,
+                       size_t errlen);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -1,229 +1,23 @@
-/* batch.c — shards, hashes, the resume journal, CSV records and strain summaries (batch.h). */
+/* batch_strain.c — per-strain summaries of fit tables (Keaveny & Brown 2017, Table S1) and their
+ * CSV table and Fig.-3A plot (batch.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "batch.h"
+#include "batch/batch.h"
 
-#include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "plot_sweep.h"
+#include "io/io.h"
+#include "plot/plot.h"
 
-/* ---- shards ------------------------------------------------------------------------------ */
-
-int batch_shard_parse(const char *s, batch_shard *sh, char *err, size_t errlen) {
-    char buf[128];
-    sh->k = sh->n = 0;
-    if (strcmp(s, "slurm") == 0) {
-        const char *id = getenv("SLURM_ARRAY_TASK_ID"), *cnt = getenv("SLURM_ARRAY_TASK_COUNT");
-        if (!id || !cnt) {
-            snprintf(err, errlen, "slurm: SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT are not set");
-            return -1;
-        }
-        snprintf(buf, sizeof buf, "%s/%s", id, cnt);
-        s = buf;
-    }
-    const char *slash = strchr(s, '/');
-    char kk[64];
-    if (!slash || (size_t)(slash - s) >= sizeof kk) {
-        snprintf(err, errlen, "expected K/N (e.g. 1/4), got '%s'", s);
-        return -1;
-    }
-    memcpy(kk, s, (size_t)(slash - s));
-    kk[slash - s] = 0;
-    int n = 0, k = 0;
-    if (cli_parse_int(slash + 1, 1, 1000000, &n) != 0 || cli_parse_int(kk, 0, n, &k) != 0) {
-        snprintf(err, errlen, "expected K/N with N >= 1 and K in 0..N, got '%s'", s);
-        return -1;
-    }
-    sh->k = k;
-    sh->n = n;
+/* A whole field as a finite number; 0 or -1 (v unchanged). */
+static int parse_double(const char *s, double *v) {
+    char *end = NULL;
+    double d = strtod(s, &end);
+    if (!*s || end == s || *end || !isfinite(d)) return -1;
+    *v = d;
     return 0;
-}
-
-int batch_shard_opt(void *shard, const char *s, char *err, size_t errlen) {
-    return batch_shard_parse(s, shard, err, errlen);
-}
-
-int batch_shard_has(const batch_shard *sh, int i) {
-    if (!sh || sh->n <= 0) return 1;
-    return i % sh->n == sh->k % sh->n;
-}
-
-/* ---- hashes -------------------------------------------------------------------------------- */
-
-uint64_t batch_hash(uint64_t h, const void *p, size_t n) {
-    const unsigned char *b = p;
-    for (size_t i = 0; i < n; i++) {
-        h ^= b[i];
-        h *= 0x100000001b3ULL;
-    }
-    return h;
-}
-
-uint64_t batch_hash_str(uint64_t h, const char *s) { return batch_hash(h, s ? s : "", strlen(s ? s : "") + 1); }
-
-int batch_hash_file(const char *path, uint64_t *h) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return -1;
-    unsigned char buf[65536];
-    uint64_t x = *h;
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, f)) > 0) x = batch_hash(x, buf, n);
-    int bad = ferror(f);
-    fclose(f);
-    if (bad) return -1;
-    *h = x;
-    return 0;
-}
-
-/* ---- journal --------------------------------------------------------------------------------- */
-
-static int journal_add(batch_journal *j, uint64_t h, char *text) {
-    if (j->n == j->cap) {
-        int cap = j->cap ? 2 * j->cap : 64;
-        uint64_t *nh = realloc(j->hash, sizeof(uint64_t) * (size_t)cap);
-        if (!nh) return -1;
-        j->hash = nh;
-        char **nt = realloc(j->text, sizeof(char *) * (size_t)cap);
-        if (!nt) return -1;
-        j->text = nt;
-        j->cap = cap;
-    }
-    j->hash[j->n] = h;
-    j->text[j->n] = text;
-    j->n++;
-    return 0;
-}
-
-int batch_journal_load(const char *path, batch_journal *j) {
-    memset(j, 0, sizeof *j);
-    FILE *f = fopen(path, "rb");
-    if (!f) return 0;
-    char line[128];
-    while (fgets(line, sizeof line, f)) {
-        unsigned long long h;
-        size_t len;
-        char nl;
-        if (sscanf(line, "%16llx %zu%c", &h, &len, &nl) != 3 || nl != '\n' || len > (1u << 26)) break;
-        char *text = malloc(len + 1);
-        if (!text) {
-            fclose(f);
-            return -1;
-        }
-        if (fread(text, 1, len, f) != len || fgetc(f) != '\n') { /* cut short: a killed run */
-            free(text);
-            break;
-        }
-        text[len] = 0;
-        if (journal_add(j, (uint64_t)h, text) != 0) {
-            free(text);
-            fclose(f);
-            return -1;
-        }
-    }
-    fclose(f);
-    return 0;
-}
-
-const char *batch_journal_find(const batch_journal *j, uint64_t hash) {
-    for (int i = j->n - 1; i >= 0; i--) /* the latest record wins */
-        if (j->hash[i] == hash) return j->text[i];
-    return NULL;
-}
-
-int batch_journal_append(FILE *f, uint64_t hash, const char *text) {
-    size_t len = strlen(text);
-    fprintf(f, "%016llx %zu\n", (unsigned long long)hash, len);
-    fwrite(text, 1, len, f);
-    fputc('\n', f);
-    return fflush(f) == 0 && !ferror(f) ? 0 : -1;
-}
-
-void batch_journal_free(batch_journal *j) {
-    for (int i = 0; i < j->n; i++) free(j->text[i]);
-    free(j->hash);
-    free(j->text);
-    memset(j, 0, sizeof *j);
-}
-
-/* ---- CSV ------------------------------------------------------------------------------------------ */
-
-int batch_csv_record(const char **pp, char ***fields) {
-    const char *p = *pp;
-    *fields = NULL;
-    if (!*p) return 0;
-    int n = 0, cap = 0;
-    char **fl = NULL;
-    for (;;) {
-        size_t cap_s = 64, len = 0;
-        char *s = malloc(cap_s);
-        if (!s) goto oom;
-        int quoted = *p == '"';
-        if (quoted) p++;
-        for (;;) {
-            char c = *p;
-            if (!c) break;
-            if (quoted) {
-                if (c == '"') {
-                    if (p[1] == '"') {
-                        p += 2;
-                        c = '"';
-                    } else {
-                        p++;
-                        quoted = 0;
-                        continue;
-                    }
-                } else {
-                    p++;
-                }
-            } else {
-                if (c == ',' || c == '\n' || c == '\r') break;
-                p++;
-            }
-            if (len + 2 > cap_s) {
-                cap_s *= 2;
-                char *ns = realloc(s, cap_s);
-                if (!ns) {
-                    free(s);
-                    goto oom;
-                }
-                s = ns;
-            }
-            s[len++] = c;
-        }
-        s[len] = 0;
-        if (n == cap) {
-            cap = cap ? 2 * cap : 16;
-            char **nf = realloc(fl, sizeof(char *) * (size_t)cap);
-            if (!nf) {
-                free(s);
-                goto oom;
-            }
-            fl = nf;
-        }
-        fl[n++] = s;
-        if (*p == ',') {
-            p++;
-            continue;
-        }
-        if (*p == '\r') p++;
-        if (*p == '\n') p++;
-        break;
-    }
-    *pp = p;
-    *fields = fl;
-    return n;
-oom:
-    batch_csv_free(fl, n);
-    return -1;
-}
-
-void batch_csv_free(char **fields, int n) {
-    if (!fields) return;
-    for (int i = 0; i < n; i++) free(fields[i]);
-    free(fields);
 }
 
 /* ---- strain summary --------------------------------------------------------------------------------- */
@@ -341,28 +135,28 @@ double batch_bound(const char *field) {
     if (!field || !*field) return NAN;
     if (!strcmp(field, "inf")) return INFINITY;
     double v = NAN;
-    cli_parse_double(field, &v);
+    parse_double(field, &v);
     return v;
 }
 
 /* a bound as a CSV field: NaN empty, +-inf as "inf" */
 static void csv_bound(FILE *f, double v) {
     if (isinf(v)) fputs(v > 0 ? "inf" : "-inf", f);
-    else cli_csv_num(f, v);
+    else io_csv_num(f, v);
 }
 
 int batch_strain_write_csv(FILE *f, const batch_strain *s, int n) {
     fputs("strain,n,median_K,K_25,K_75,percent_diverged,failed,unbounded,median_K_lo,median_K_hi\n", f);
     for (int i = 0; i < n; i++) {
-        cli_csv_field(f, s[i].strain);
+        io_csv_field(f, s[i].strain);
         fprintf(f, ",%d,", s[i].n);
-        cli_csv_num(f, s[i].median);
+        io_csv_num(f, s[i].median);
         fputc(',', f);
-        cli_csv_num(f, s[i].q25);
+        io_csv_num(f, s[i].q25);
         fputc(',', f);
-        cli_csv_num(f, s[i].q75);
+        io_csv_num(f, s[i].q75);
         fputc(',', f);
-        cli_csv_num(f, s[i].pct_diverged);
+        io_csv_num(f, s[i].pct_diverged);
         fprintf(f, ",%d,%d,", s[i].nfailed, s[i].nunbounded);
         csv_bound(f, s[i].med_lo);
         fputc(',', f);
@@ -379,26 +173,53 @@ static int cmp_bar(const void *a, const void *b) {
     return strcmp(x->strain, y->strain);
 }
 
-int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot) {
-    char err[1024] = "";
-    int status = 0;
+/* One output file: written through fn into an atomic file; 0 or -1 with err. */
+static int write_one(const char *path, int (*fn)(FILE *, const void *, char *, size_t), const void *ctx, char *err,
+                     size_t errlen) {
     io_atomic a;
-    if (table) {
-        if (io_atomic_open(&a, table, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = -1;
-        } else if (batch_strain_write_csv(a.f, s, n) != 0) {
-            fprintf(stderr, "%s: write failed\n", table);
-            io_atomic_abort(&a);
-            status = -1;
-        } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = -1;
-        }
+    char e[1024] = "";
+    if (io_atomic_open(&a, path, e, sizeof e) != WC_OK) {
+        snprintf(err, errlen, "%s", e);
+        return -1;
     }
-    if (plot) {
+    if (fn(a.f, ctx, e, sizeof e) != 0) {
+        snprintf(err, errlen, "%s: %s", path, e[0] ? e : "write failed");
+        io_atomic_abort(&a);
+        return -1;
+    }
+    if (io_atomic_commit(&a, e, sizeof e) != WC_OK) {
+        snprintf(err, errlen, "%s", e);
+        return -1;
+    }
+    return 0;
+}
+
+typedef struct strains {
+    const batch_strain *s;
+    int n;
+    const plot_strain_bar *bars;
+} strains;
+
+static int table_fn(FILE *f, const void *ctx, char *err, size_t errlen) {
+    const strains *t = ctx;
+    return batch_strain_write_csv(f, t->s, t->n);
+}
+
+static int plot_fn(FILE *f, const void *ctx, char *err, size_t errlen) {
+    const strains *t = ctx;
+    return plot_strains_png(t->bars, t->n, "K per strain (bar 25-75 %, line 95 % interval)", f, err, errlen);
+}
+
+int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot, char *err, size_t errlen) {
+    strains t = {s, n, NULL};
+    int status = 0;
+    if (table && write_one(table, table_fn, &t, err, errlen) != 0) status = -1;
+    if (plot && status == 0) {
         plot_strain_bar *b = malloc(sizeof *b * (size_t)(n > 0 ? n : 1));
-        if (!b) return -1;
+        if (!b) {
+            snprintf(err, errlen, "%s: out of memory", plot);
+            return -1;
+        }
         for (int i = 0; i < n; i++) {
             b[i].strain = s[i].strain;
             b[i].median = s[i].median;
@@ -410,18 +231,8 @@ int batch_strain_files(const batch_strain *s, int n, const char *table, const ch
             b[i].nunbounded = s[i].nunbounded;
         }
         qsort(b, (size_t)n, sizeof *b, cmp_bar);
-        if (io_atomic_open(&a, plot, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = -1;
-        } else if (plot_strains_png(b, n, "K per strain (bar 25-75 %, line 95 % interval)", a.f, err,
-                                    sizeof err) != 0) {
-            fprintf(stderr, "%s: %s\n", plot, err);
-            io_atomic_abort(&a);
-            status = -1;
-        } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "%s\n", err);
-            status = -1;
-        }
+        t.bars = b;
+        if (write_one(plot, plot_fn, &t, err, errlen) != 0) status = -1;
         free(b);
     }
     return status;
@@ -481,7 +292,7 @@ int batch_table_strains(const char *table, batch_strain **out) {
             continue;
         }
         it->strain = f[cs];
-        if (f[ck][0]) cli_parse_double(f[ck], &it->K);
+        if (f[ck][0]) parse_double(f[ck], &it->K);
         it->diverged = !strcmp(f[cd], "1");
         it->failed = f[ce][0] != 0;
         it->lo = cl >= 0 ? batch_bound(f[cl]) : NAN;
