@@ -10,6 +10,8 @@
  *                   fitted): the pipeline of `wormcrawl predict`
  *   predict_figure  the Fig.-2-style figure of a prediction (plot/): the observed path and the
  *                   predictions at the result's parameters, at K = 7 and at no slip
+ *   predict_windows K (and its 95 % interval) in sliding windows of a predicted track, for
+ *                   recordings whose behaviour changes; predict_windows_csv / _plot write them
  *   predict_fit_file  the drag-ratio fits of every worm of one file, a row each (never fails as
  *                   a whole: a problem becomes that row's error): one task of `wormcrawl fit`
  *   predict_fit_csv   those rows as the CSV lines of the fit table
@@ -79,6 +81,18 @@ int predict_figure(const predict_result *r, const char *path, int width, int hei
 /* The path as CSV: frame,t_s,obs_x_um,obs_y_um,pred_x_um,pred_y_um (empty = NaN). 0 or -1. */
 int predict_write_csv(const rft_prediction *p, FILE *f);
 
+/* ---- K in sliding windows ---------------------------------------------------------------------- */
+
+/* rft_fit_windows over r's track (def NULL: rft_window_default_def()); *rows malloc'd. path names
+ * the file in messages. WC_OK, or the rft status with "FILE: worm ID: --window: what" in err. */
+int predict_windows(const predict_result *r, const char *path, const rft_window_def *def, rft_window_row **rows,
+                    int *nrows, char *err, size_t errlen);
+/* The windows as CSV: t0_s,t1_s,t_mid_s,frames,K,K_estimate,K_lo,K_hi,diverged,resolved (K empty
+ * where diverged or not resolved; K_hi "inf" when unbounded). 0 or -1 (write error). */
+int predict_windows_csv(const rft_window_row *rows, int n, FILE *f);
+/* The windows' K and intervals against time (plot_window_png) as PNG into f. 0 or -1 with err. */
+int predict_windows_plot(const rft_window_row *rows, int n, const char *title, FILE *f, char *err, size_t errlen);
+
 /* ---- fitting many files ----------------------------------------------------------------------- */
 
 typedef struct predict_fit_def {
@@ -99,7 +113,10 @@ typedef struct predict_fit_row {
     int frames;
     double K, fit_error, obs_distance_um, pred_distance_um;
     int diverged;
-    double K_robust;
+    double K_lo, K_hi;         /* K's 95 % interval (rft_prediction's ratio_lo/hi; NaN: too short
+                                  for one; K_hi INFINITY: no upper bound, "K > K_lo") */
+    double K_robust;           /* NaN where the robust estimator cannot tell K to 10 % */
+    double K_robust_lo, K_robust_hi; /* its 95 % interval */
     int diverged_robust;
     double distance_k7_um, distance_noslip_um; /* with def->distances */
     char err[512];             /* "" = fitted; else why not (one line, naming the file) */
@@ -109,8 +126,9 @@ typedef struct predict_fit_row {
  * that cannot be read gives one error row). Returns 0, or WC_ENOMEM with no rows. */
 int predict_fit_file(const char *path, const predict_fit_def *def, predict_fit_row **rows, int *nrows);
 /* The rows as table lines (file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,
- * pred_distance_um,error[,K_robust,diverged_robust][,pred_distance_K7_um,pred_distance_noslip_um]),
- * each ending in "\n". 0 or -1 (write error). */
+ * pred_distance_um,error,K_lo,K_hi[,K_robust,diverged_robust,K_robust_lo,K_robust_hi]
+ * [,pred_distance_K7_um,pred_distance_noslip_um]), each ending in "\n"; an interval bound with
+ * no limit is written "inf", none at all empty. 0 or -1 (write error). */
 int predict_fit_csv(const char *path, const predict_fit_row *rows, int nrows, const predict_fit_def *def, FILE *f);
 /* The header line of that table (without the task column), ending in "\n". */
 const char *predict_fit_header(const predict_fit_def *def);
