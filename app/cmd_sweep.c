@@ -14,9 +14,9 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "plot_sweep.h"
-#include "rft.h"
-#include "scene.h"
-#include "sim.h"
+#include "rft/rft.h"
+#include "scenes/scene.h"
+#include "sim/sim.h"
 
 #define CMD "sweep"
 #define MAXDIM (SCENE_SWEEP_MAX + 8)
@@ -197,7 +197,7 @@ static int task_scene(const scene *base, const dim *dims, int nd, long i, scene 
     for (int k = 0; k < nd; k++) {
         char a[256];
         snprintf(a, sizeof a, "%.63s=%.39s", dims[k].key, dims[k].v[idx[k]]);
-        if (scene_set(out, a, err, errlen) != SCENE_OK) return -1;
+        if (scene_set(out, a, err, errlen) != WC_OK) return -1;
     }
     return 0;
 }
@@ -224,32 +224,16 @@ static void one_line(char *s) {
  * the row holds an error. */
 static char *run_task(const scene *sc, int timing, int *failed) {
     char err[1024] = "";
-    sim_model *model = NULL;
-    sim_state *state = NULL;
-    sim_recording rec;
-    memset(&rec, 0, sizeof rec);
-    sim_kinematics kin;
-    memset(&kin, 0, sizeof kin);
-    kin.mean_speed_um_s = kin.slip = kin.frequency_hz = kin.wavelength_body_lengths = NAN;
-    kin.amplitude = kin.heading_change_deg = NAN;
-    double t0 = cli_now(), wall = NAN;
+    scene_result res;
     int ok = 0;
-    if (scene_build(sc, &model, err, sizeof err) == SCENE_OK &&
-        sim_state_create(model, &state, err, sizeof err) == SIM_OK) {
-        sim_run_def rd = {sc->seconds, sc->fps, sc->npts};
-        if (sim_run(model, state, &rd, &rec, err, sizeof err) == SIM_OK) {
-            char kerr[512] = "";
-            if (sim_kinematics_measure(rec.t, rec.x, rec.y, rec.nframes, rec.npts, 0, NULL, &kin, kerr,
-                                       sizeof kerr) == SIM_OK)
-                ok = 1;
-            else
-                snprintf(err, sizeof err, "%s", kerr);
-        }
-        wall = cli_now() - t0;
+    double wall = NAN;
+    if (scene_run(sc, NULL, &res, err, sizeof err) == 0) {
+        wall = res.wall_s;
+        ok = res.kin_status == 0;
+        if (!ok) snprintf(err, sizeof err, "%s", res.kin_err);
     }
-    sim_recording_free(&rec);
-    sim_state_free(state);
-    sim_model_free(model);
+    const sim_kinematics kin = res.kin;
+    scene_result_free(&res);
     char *buf = NULL;
     size_t n = 0;
     FILE *m = open_memstream(&buf, &n);
@@ -346,7 +330,7 @@ static int write_gait_plot(const char *path, const scene *base, const dim *dims,
     char title[256], err[512] = "";
     snprintf(title, sizeof title, "wormcrawl sweep: %s - gait against viscosity", base->name);
     io_atomic a;
-    if (io_atomic_open(&a, path, err, sizeof err) != IO_OK) {
+    if (io_atomic_open(&a, path, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         *status = -1;
     } else if (plot_gait_png(pt, nmine, ref, nfy < 16 ? nfy : 16, "Fang-Yen et al. 2010", 0.3, title, a.f, err,
@@ -354,7 +338,7 @@ static int write_gait_plot(const char *path, const scene *base, const dim *dims,
         fprintf(stderr, "%s: %s\n", path, err);
         io_atomic_abort(&a);
         *status = -1;
-    } else if (io_atomic_commit(&a, err, sizeof err) != IO_OK) {
+    } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         *status = -1;
     }
@@ -494,14 +478,14 @@ static int write_plot(const char *path, const scene *base, const dim *dims, int 
     }
     char err[512] = "";
     io_atomic a;
-    if (io_atomic_open(&a, path, err, sizeof err) != IO_OK) {
+    if (io_atomic_open(&a, path, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         status = -1;
     } else if (plot_sweep_png(ser, ns, psi0, c, gait, &ref, title, a.f, err, sizeof err) != 0) {
         fprintf(stderr, "%s: %s\n", path, err);
         io_atomic_abort(&a);
         status = -1;
-    } else if (io_atomic_commit(&a, err, sizeof err) != IO_OK) {
+    } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         status = -1;
     }
@@ -689,7 +673,7 @@ int cmd_sweep(int argc, char **argv) {
 
     int anyfail = 0;
     io_atomic a;
-    if (io_atomic_open(&a, out, err, sizeof err) != IO_OK) {
+    if (io_atomic_open(&a, out, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         goto free_all;
     }
@@ -721,7 +705,7 @@ int cmd_sweep(int argc, char **argv) {
         io_atomic_abort(&a);
         goto free_all;
     }
-    if (io_atomic_commit(&a, err, sizeof err) != IO_OK) {
+    if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);
         goto free_all;
     }

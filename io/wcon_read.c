@@ -5,6 +5,10 @@
  * is interpreted when its closing brace arrives), then appended to its worm. Numbers are kept
  * in the file's units and converted when the file ends, because "units" may follow "data".
  * Only the metadata object is re-serialised (compactly, with yajl_gen) into metadata_json.
+ * A second parser, the simdjson fast path (wcon_fast_priv.h, a module loaded on first use), feeds the
+ * same callbacks when it is available; whenever it declines or a callback fails, the whole input
+ * (every chunk) is read again with yajl, so results and messages are yajl's (parse_fast,
+ * read_with).
  *
  * Interpretation choices (WCON_format.md leaves room for them):
  * - Records repeating an id are merged and sorted by time. When the same id has the same
@@ -25,7 +29,7 @@
  *   visits n+1 pixels). A worm whose frames hold one point and that has a perimeter holds
  *   IO_HOLDS_PERIMETER. Perimeter points themselves are not kept.
  * - A null frame (x: [..., null, ...]) or an empty one ([]) is a frame without skeleton
- *   (all NaN); a record whose frames are all empty arrays is an error (IO_EVALUE).
+ *   (all NaN); a record whose frames are all empty arrays is an error (WC_EVALUE).
  * - Every key starting with '@', and every unknown key, is skipped unread (metadata_json
  *   keeps the metadata object as written, '@' keys included, values unconverted). With
  *   chunks, metadata and the recorded units come from the first file read that has them.
@@ -37,13 +41,16 @@
  *   maximal_0.wcon gives maximal_1.wcon), else it is a name in the same directory. Absolute
  *   links and ".." are refused; each file is read once. Inside a .zip, links name entries
  *   of the archive, and an archive entry left unread is an error (spec, "Zipped files").
- * - Numbers: a fast exact path for short decimals, else strtod (expects the C locale's '.').
- *   A number that overflows a double (1e999) is an error (IO_EVALUE).
+ * - Numbers: a fast exact path for short decimals, else strtod (expects the C locale's '.');
+ *   json_number in wcon_number_priv.h.
+ *   A number that overflows a double (1e999) is an error (WC_EVALUE).
  * - Syntax errors report "line L, byte B" (B = 1-based offset of the offending byte).
  */
 #define _XOPEN_SOURCE 700
-#include "io.h"
-#include "wcon_units.h"
+#include "io/io.h"
+#include "io/wcon_fast_priv.h"
+#include "io/wcon_number_priv.h"
+#include "io/wcon_units_priv.h"
 
 #include <errno.h>
 #include <math.h>
@@ -52,6 +59,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <yajl/yajl_gen.h>
 #include <yajl/yajl_parse.h>
 #include <zip.h>
@@ -109,6 +117,33 @@
 
 VEC_TYPE(double, dvec)
 VEC_TYPE(int, ivec)
+
+/* Growing the arrays that hold a file's points (a frame array of x or y, a worm's x and y):
+ * once one outgrows 4 Ki values it is reserved for the whole source at once (h->each values:
+ * what the source's text can hold at 12 bytes per value), instead of being copied at every
+ * doubling; h->left is what may still be reserved that way for this source (x and y of one
+ * recording: many worms never reserve more than that in all). Reserved pages are not touched
+ * until written; each copy touched fresh pages (~15 us each on the project's virtual machines)
+ * and left the freed ones behind, which put the peak memory at twice the arrays. Falls back to
+ * plain growth when the reservation fails. */
+typedef struct {
+    size_t each, left;
+} grow_hint;
+
+static int dvec_reserve_hint(dvec *a, size_t need, grow_hint *h) {
+    if (need <= a->cap) return 0;
+    size_t want = h->each < h->left ? h->each : h->left;
+    if (need > 4096 && need < want && a->cap < want) {
+        double *q = realloc(a->v, want * sizeof *q);
+        if (q) {
+            a->v = q;
+            a->cap = want;
+            h->left -= want;
+            return 0;
+        }
+    }
+    return dvec_reserve(a, need);
+}
 VEC_TYPE(unsigned char, bvec)
 VEC_TYPE(char *, svec)
 
@@ -208,6 +243,10 @@ typedef struct {
     size_t errlen;
     int rc;
     record rec;
+    wcon_fast_parse_fn fast; /* the simdjson fast path (wcon_fast_priv.h), NULL = yajl only */
+    int fast_failed;         /* it declined or stopped: read everything again with yajl */
+    grow_hint hint;          /* reservations for the current source's points (dvec_reserve_hint) */
+    size_t hint_bytes;       /* text of every source to come when known in advance (a zip's entries) */
 } reader;
 
 /* ---- per-file parse state ---------------------------------------------------------------- */
@@ -251,28 +290,25 @@ typedef struct {
     int used_o, used_c, used_p, used_cpos;
     char *cur_name;
     svec next, prev;
+    dvec *hot; /* the points of the innermost frame array of x or y while it is open (fast path) */
 } fparse;
 
 /* ---- errors ------------------------------------------------------------------------------ */
 
+/* Record the first error of a read ("name: what"); returns 0 so callbacks can stop yajl. */
+static int set_err(reader *R, int rc, const char *name, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 static int set_err(reader *R, int rc, const char *name, const char *fmt, ...) {
     if (R->rc) return 0;
     R->rc = rc;
-    if (R->err && R->errlen) {
-        int k = snprintf(R->err, R->errlen, "%s: ", name);
-        if (k < 0) k = 0;
-        if ((size_t)k < R->errlen) {
-            va_list ap;
-            va_start(ap, fmt);
-            vsnprintf(R->err + k, R->errlen - (size_t)k, fmt, ap);
-            va_end(ap);
-        }
-    }
+    va_list ap;
+    va_start(ap, fmt);
+    wc_verror(rc, R->err, R->errlen, name, NULL, fmt, ap);
+    va_end(ap);
     return 0;
 }
 
 #define PERR(P, rc, ...) set_err((P)->R, (rc), (P)->name, __VA_ARGS__)
-#define NOMEM(P) PERR((P), IO_ENOMEM, "out of memory")
+#define NOMEM(P) PERR((P), WC_ENOMEM, "out of memory")
 
 /* "data[3] (id "1")" — where the current record is. */
 static const char *rec_place(fparse *P, char *buf, size_t n) {
@@ -288,81 +324,7 @@ static void copy_text(char *dst, size_t dstlen, const char *s, size_t n) {
     dst[n] = 0;
 }
 
-/* ---- numbers ----------------------------------------------------------------------------- */
-
-/* JSON number text -> double. Exact fast path for <= 19 digits with a small exponent
- * (both operands exact, one correctly rounded operation); else strtod. -1 on overflow. */
-static int json_number(const char *s, size_t len, double *out) {
-    static const double p10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                 1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-    size_t i = 0;
-    int neg = 0, nd = 0, dropped = 0;
-    long e = 0;
-    uint64_t m = 0;
-    if (i < len && s[i] == '-') {
-        neg = 1;
-        i++;
-    }
-    for (; i < len && s[i] >= '0' && s[i] <= '9'; i++) {
-        if (m == 0 && s[i] == '0') continue;
-        if (nd < 19) {
-            m = m * 10 + (uint64_t)(s[i] - '0');
-            nd++;
-        } else {
-            dropped = 1;
-            e++;
-        }
-    }
-    if (i < len && s[i] == '.') {
-        for (i++; i < len && s[i] >= '0' && s[i] <= '9'; i++) {
-            if (m == 0 && s[i] == '0') {
-                e--;
-                continue;
-            }
-            if (nd < 19) {
-                m = m * 10 + (uint64_t)(s[i] - '0');
-                nd++;
-                e--;
-            } else {
-                dropped = 1;
-            }
-        }
-    }
-    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
-        i++;
-        int es = 1;
-        long x = 0;
-        if (i < len && (s[i] == '-' || s[i] == '+')) es = s[i++] == '-' ? -1 : 1;
-        for (; i < len && s[i] >= '0' && s[i] <= '9'; i++)
-            if (x < 100000) x = x * 10 + (s[i] - '0');
-        e += es * x;
-    }
-    if (!dropped && m == 0) {
-        *out = neg ? -0.0 : 0.0;
-        return 0;
-    }
-    if (!dropped && m <= (UINT64_C(1) << 53) && e >= -22 && e <= 22) {
-        double v = (double)m;
-        v = e < 0 ? v / p10[-e] : v * p10[e];
-        *out = neg ? -v : v;
-        return 0;
-    }
-    char buf[128];
-    char *heap = NULL, *b = buf;
-    if (len >= sizeof buf) {
-        heap = malloc(len + 1);
-        if (!heap) return -2;
-        b = heap;
-    }
-    memcpy(b, s, len);
-    b[len] = 0;
-    double v = strtod(b, NULL);
-    free(heap);
-    if (isinf(v)) return -1;
-    *out = v;
-    return 0;
-}
+/* ---- numbers: json_number is in wcon_number_priv.h, shared with the fast path ----------------- */
 
 /* ---- worms -------------------------------------------------------------------------------- */
 
@@ -526,7 +488,7 @@ static int rag_layout(fparse *P, const rag *g, const char *name, size_t nt, int 
                       unsigned char *null_out, const char *where) {
     size_t L = g->cnt.n;
     if (g->bare) {
-        if (nt != 1) return PERR(P, IO_EFORMAT, "%s: %s is a single number but t has %zu times", where, name, nt), -1;
+        if (nt != 1) return PERR(P, WC_EFORMAT, "%s: %s is a single number but t has %zu times", where, name, nt), -1;
         cnt_out[0] = 1;
         null_out[0] = 0;
         return 0;
@@ -537,7 +499,7 @@ static int rag_layout(fparse *P, const rag *g, const char *name, size_t nt, int 
         return 0;
     }
     if (L != nt)
-        return PERR(P, IO_EFORMAT, "%s: %s has %zu frames but t has %zu", where, name, L, nt), -1;
+        return PERR(P, WC_EFORMAT, "%s: %s has %zu frames but t has %zu", where, name, L, nt), -1;
     for (size_t i = 0; i < nt; i++) {
         int c = g->cnt.v[i];
         cnt_out[i] = c < 0 ? 1 : c;
@@ -551,7 +513,7 @@ static int perim_means(fparse *P, const rag *g, const char *name, size_t nt, int
                        int *counts, const char *where) {
     size_t L = g->sum.n;
     if (g->bare || (!g->nested && L != nt && t_bare)) {
-        if (nt != 1) return PERR(P, IO_EFORMAT, "%s: %s is a single frame but t has %zu times", where, name, nt), -1;
+        if (nt != 1) return PERR(P, WC_EFORMAT, "%s: %s is a single frame but t has %zu times", where, name, nt), -1;
         double s = 0;
         long k = 0, slots = 0;
         for (size_t i = 0; i < L; i++) {
@@ -563,7 +525,7 @@ static int perim_means(fparse *P, const rag *g, const char *name, size_t nt, int
         counts[0] = (int)slots;
         return 0;
     }
-    if (L != nt) return PERR(P, IO_EFORMAT, "%s: %s has %zu frames but t has %zu", where, name, L, nt), -1;
+    if (L != nt) return PERR(P, WC_EFORMAT, "%s: %s has %zu frames but t has %zu", where, name, L, nt), -1;
     for (size_t i = 0; i < nt; i++) {
         out[i] = g->nsum.v[i] ? g->sum.v[i] / g->nsum.v[i] : NAN;
         counts[i] = g->cnt.v[i] < 0 ? 1 : g->cnt.v[i];
@@ -576,13 +538,13 @@ static inline double vf_at(const vfield *f, size_t i) { return f->bare ? f->v.v[
 
 static int vf_check(fparse *P, const vfield *f, const char *name, size_t nt, const char *where) {
     if (!f->present || f->bare) return 0;
-    if (f->v.n != nt) return PERR(P, IO_EFORMAT, "%s: %s has %zu values but t has %zu", where, name, f->v.n, nt), -1;
+    if (f->v.n != nt) return PERR(P, WC_EFORMAT, "%s: %s has %zu values but t has %zu", where, name, f->v.n, nt), -1;
     return 0;
 }
 
 static int sf_check(fparse *P, const sfield *f, const char *name, size_t nt, const char *where) {
     if (!f->present || f->bare) return 0;
-    if (f->v.n != nt) return PERR(P, IO_EFORMAT, "%s: %s has %zu values but t has %zu", where, name, f->v.n, nt), -1;
+    if (f->v.n != nt) return PERR(P, WC_EFORMAT, "%s: %s has %zu values but t has %zu", where, name, f->v.n, nt), -1;
     return 0;
 }
 
@@ -618,25 +580,25 @@ static int finish_record(fparse *P) {
     rec_place(P, where, sizeof where);
     P->nrec++;
 
-    if (!r->has_id) return PERR(P, IO_EFORMAT, "%s: no \"id\"", where);
-    if (!r->t_present) return PERR(P, IO_EFORMAT, "%s: no \"t\"", where);
+    if (!r->has_id) return PERR(P, WC_EFORMAT, "%s: no \"id\"", where);
+    if (!r->t_present) return PERR(P, WC_EFORMAT, "%s: no \"t\"", where);
     size_t nt = r->t.n;
-    if (nt == 0) return PERR(P, IO_EFORMAT, "%s: t is empty", where);
-    if (nt > INT32_MAX) return PERR(P, IO_EFORMAT, "%s: too many time points", where);
+    if (nt == 0) return PERR(P, WC_EFORMAT, "%s: t is empty", where);
+    if (nt > INT32_MAX) return PERR(P, WC_EFORMAT, "%s: too many time points", where);
     for (size_t i = 1; i < nt; i++)
         if (!(r->t.v[i] > r->t.v[i - 1]))
-            return PERR(P, IO_EFORMAT, "%s: t[%zu] = %.17g does not increase from t[%zu] = %.17g", where, i,
+            return PERR(P, WC_EFORMAT, "%s: t[%zu] = %.17g does not increase from t[%zu] = %.17g", where, i,
                         r->t.v[i], i - 1, r->t.v[i - 1]);
     if (r->x.present != r->y.present)
-        return PERR(P, IO_EFORMAT, "%s: %s without %s", where, r->x.present ? "x" : "y", r->x.present ? "y" : "x");
+        return PERR(P, WC_EFORMAT, "%s: %s without %s", where, r->x.present ? "x" : "y", r->x.present ? "y" : "x");
     if (r->px.present != r->py.present)
-        return PERR(P, IO_EFORMAT, "%s: %s without %s", where, r->px.present ? "px" : "py", r->px.present ? "py" : "px");
+        return PERR(P, WC_EFORMAT, "%s: %s without %s", where, r->px.present ? "px" : "py", r->px.present ? "py" : "px");
     if (r->ox.present != r->oy.present)
-        return PERR(P, IO_EFORMAT, "%s: %s without %s", where, r->ox.present ? "ox" : "oy", r->ox.present ? "oy" : "ox");
+        return PERR(P, WC_EFORMAT, "%s: %s without %s", where, r->ox.present ? "ox" : "oy", r->ox.present ? "oy" : "ox");
     if (r->cx.present != r->cy.present)
-        return PERR(P, IO_EFORMAT, "%s: %s without %s", where, r->cx.present ? "cx" : "cy", r->cx.present ? "cy" : "cx");
+        return PERR(P, WC_EFORMAT, "%s: %s without %s", where, r->cx.present ? "cx" : "cy", r->cx.present ? "cy" : "cx");
     if (!r->x.present && !r->px.present && !r->walk.present && !r->cx.present)
-        return PERR(P, IO_EFORMAT, "%s: no \"x\" and \"y\"", where);
+        return PERR(P, WC_EFORMAT, "%s: no \"x\" and \"y\"", where);
     if (vf_check(P, &r->ox, "ox", nt, where) || vf_check(P, &r->oy, "oy", nt, where) ||
         vf_check(P, &r->cx, "cx", nt, where) || vf_check(P, &r->cy, "cy", nt, where) ||
         sf_check(P, &r->head, "head", nt, where) || sf_check(P, &r->ventral, "ventral", nt, where))
@@ -644,7 +606,7 @@ static int finish_record(fparse *P) {
     if (r->walk.present) {
         size_t L = r->walk.mx.n;
         if (r->walk.bare ? nt != 1 : L != nt)
-            return PERR(P, IO_EFORMAT, "%s: walk has %zu entries but t has %zu", where, L, nt);
+            return PERR(P, WC_EFORMAT, "%s: walk has %zu entries but t has %zu", where, L, nt);
     }
 
     if (ivec_reserve(&r->fc, nt)) return NOMEM(P);
@@ -663,7 +625,7 @@ static int finish_record(fparse *P) {
                 if (cx[i] != cy[i] || nx[i] != ny[i]) same = 0;
                 r->fc.v[i] = cx[i] > cy[i] ? cx[i] : cy[i];
             } else if (cx[i] != cy[i]) {
-                PERR(P, IO_EFORMAT, "%s: x has %d points but y has %d at t[%zu]", where, cx[i], cy[i], i);
+                PERR(P, WC_EFORMAT, "%s: x has %d points but y has %d at t[%zu]", where, cx[i], cy[i], i);
                 ok = 0;
             } else {
                 r->fc.v[i] = cx[i];
@@ -696,7 +658,7 @@ static int finish_record(fparse *P) {
         int allzero = 1;
         for (size_t i = 0; i < nt && allzero; i++)
             if (r->fc.v[i] > 0) allzero = 0;
-        if (allzero) return PERR(P, IO_EVALUE, "%s: x and y hold no points (empty arrays)", where);
+        if (allzero) return PERR(P, WC_EVALUE, "%s: x and y hold no points (empty arrays)", where);
     } else {
         /* No midline: positions from the centroid, else the perimeter's mean point. */
         r->x.v.n = r->y.v.n = 0;
@@ -719,7 +681,7 @@ static int finish_record(fparse *P) {
                      perim_means(P, &r->py, "py", nt, r->t_bare, r->y.v.v, cb, where) == 0;
             for (size_t i = 0; ok && i < nt; i++)
                 if (ca[i] != cb[i]) {
-                    PERR(P, IO_EFORMAT, "%s: px has %d points but py has %d at t[%zu]", where, ca[i], cb[i], i);
+                    PERR(P, WC_EFORMAT, "%s: px has %d points but py has %d at t[%zu]", where, ca[i], cb[i], i);
                     ok = 0;
                 }
             free(ca);
@@ -745,7 +707,7 @@ static int finish_record(fparse *P) {
                  perim_means(P, &r->py, "py", nt, r->t_bare, m, cb, where) == 0;
         for (size_t i = 0; ok && i < nt; i++)
             if (ca[i] != cb[i]) {
-                PERR(P, IO_EFORMAT, "%s: px has %d points but py has %d at t[%zu]", where, ca[i], cb[i], i);
+                PERR(P, WC_EFORMAT, "%s: px has %d points but py has %d at t[%zu]", where, ca[i], cb[i], i);
                 ok = 0;
             }
         free(ca);
@@ -803,7 +765,9 @@ static int finish_record(fparse *P) {
             dvec_swap(&w->x, &r->x.v);
             dvec_swap(&w->y, &r->y.v);
         } else {
-            ok = dvec_append(&w->x, r->x.v.v, r->x.v.n) == 0 && dvec_append(&w->y, r->y.v.v, r->y.v.n) == 0;
+            ok = dvec_reserve_hint(&w->x, w->x.n + r->x.v.n, &R->hint) == 0 &&
+                 dvec_reserve_hint(&w->y, w->y.n + r->y.v.n, &R->hint) == 0 &&
+                 dvec_append(&w->x, r->x.v.v, r->x.v.n) == 0 && dvec_append(&w->y, r->y.v.v, r->y.v.n) == 0;
         }
     }
     if (ok) ok = push_vf(&w->ox, &r->ox, F0, nt, 0.0) == 0 && push_vf(&w->oy, &r->oy, F0, nt, 0.0) == 0;
@@ -847,13 +811,13 @@ static int walk_end(fparse *P) {
     rec_place(P, where, sizeof where);
     size_t idx = wk->mx.n;
     if (wk->npx < 3 || !wk->has_n)
-        return PERR(P, IO_EFORMAT, "%s: walk[%zu] needs \"px\" (3 numbers) and \"n\"", where, idx);
+        return PERR(P, WC_EFORMAT, "%s: walk[%zu] needs \"px\" (3 numbers) and \"n\"", where, idx);
     double mx = wk->px[0], my = wk->px[1]; /* n = 0: the start pixel alone */
     if (!(wk->n >= 0) || wk->n != floor(wk->n) || wk->n > 1e9)
-        return PERR(P, IO_EFORMAT, "%s: walk[%zu].n is not a step count", where, idx);
+        return PERR(P, WC_EFORMAT, "%s: walk[%zu].n is not a step count", where, idx);
     size_t n = (size_t)wk->n;
     if (n > 0) {
-        if (!wk->b64) return PERR(P, IO_EFORMAT, "%s: walk[%zu] has no \"4\" steps", where, idx);
+        if (!wk->b64) return PERR(P, WC_EFORMAT, "%s: walk[%zu] has no \"4\" steps", where, idx);
         size_t len = strlen(wk->b64), nbytes = 0;
         unsigned char *bytes = malloc(len * 3 / 4 + 3);
         if (!bytes) return NOMEM(P);
@@ -865,7 +829,7 @@ static int walk_end(fparse *P) {
             int v = b64val(c);
             if (v < 0) {
                 free(bytes);
-                return PERR(P, IO_EFORMAT, "%s: walk[%zu].4 is not base64", where, idx);
+                return PERR(P, WC_EFORMAT, "%s: walk[%zu].4 is not base64", where, idx);
             }
             acc = (acc << 6) | (unsigned)v;
             bits += 6;
@@ -876,7 +840,7 @@ static int walk_end(fparse *P) {
         }
         if (n > 4 * nbytes) {
             free(bytes);
-            return PERR(P, IO_EFORMAT, "%s: walk[%zu] declares %zu steps but holds %zu", where, idx, n, 4 * nbytes);
+            return PERR(P, WC_EFORMAT, "%s: walk[%zu] declares %zu steps but holds %zu", where, idx, n, 4 * nbytes);
         }
         /* n steps visit n+1 pixels: the start and the pixel after each step; the step back to
          * the start is implicit (the spec's square: "Mg" = -y, -x, +y gives its 4 corners). */
@@ -904,7 +868,7 @@ static int walk_end(fparse *P) {
 
 static int meta_ok(fparse *P, yajl_gen_status s) {
     if (s == yajl_gen_status_ok) return 1;
-    return PERR(P, IO_EFORMAT, "metadata: cannot be re-serialised (nested too deeply?)");
+    return PERR(P, WC_EFORMAT, "metadata: cannot be re-serialised (nested too deeply?)");
 }
 
 static int meta_done(fparse *P) {
@@ -925,12 +889,19 @@ static int meta_done(fparse *P) {
 
 /* ---- callbacks -------------------------------------------------------------------------------- */
 
+static rag *rag_for(record *r, int key);
+
 static int push_frame(fparse *P, int kind, int key) {
-    if (P->depth >= MAX_STACK) return PERR(P, IO_EFORMAT, "nesting too deep");
+    if (P->depth >= MAX_STACK) return PERR(P, WC_EFORMAT, "nesting too deep");
     P->st[P->depth].kind = kind;
     P->st[P->depth].key = key;
     P->st[P->depth].idx = 0;
     P->depth++;
+    P->hot = NULL;
+    if (kind == K_RAG_IN) {
+        rag *g = rag_for(&P->R->rec, key);
+        if (g->keep) P->hot = &g->v;
+    }
     return 1;
 }
 
@@ -974,7 +945,7 @@ static int num_or_err(fparse *P, const char *s, size_t n, double *v, const char 
     if (rc == -2) return NOMEM(P);
     char where[160], num[48];
     copy_text(num, sizeof num, s, n);
-    return PERR(P, IO_EVALUE, "%s: %s: number %s is out of range", rec_place(P, where, sizeof where), field, num);
+    return PERR(P, WC_EVALUE, "%s: %s: number %s is out of range", rec_place(P, where, sizeof where), field, num);
 }
 
 /* Store one number (or NaN for null) into a rag from inside its outer or inner array. */
@@ -996,7 +967,7 @@ static inline int rag_value(fparse *P, rag *g, double v, int inner) {
 
 static int type_err(fparse *P, const char *field, int vt, const char *want) {
     char where[160];
-    return PERR(P, IO_EFORMAT, "%s: %s: expected %s, found %s", rec_place(P, where, sizeof where), field, want, vt_name(vt));
+    return PERR(P, WC_EFORMAT, "%s: %s: expected %s, found %s", rec_place(P, where, sizeof where), field, want, vt_name(vt));
 }
 
 static int rec_value(fparse *P, sframe *fr, int vt, const char *s, size_t n) {
@@ -1007,7 +978,7 @@ static int rec_value(fparse *P, sframe *fr, int vt, const char *s, size_t n) {
         if (vt == V_STR || vt == V_NUM) {
             if (n >= sizeof r->id) {
                 char where[160];
-                return PERR(P, IO_EFORMAT, "%s: id is longer than %zu bytes", rec_place(P, where, sizeof where), sizeof r->id - 1);
+                return PERR(P, WC_EFORMAT, "%s: id is longer than %zu bytes", rec_place(P, where, sizeof where), sizeof r->id - 1);
             }
             copy_text(r->id, sizeof r->id, s, n);
             r->has_id = 1;
@@ -1059,7 +1030,7 @@ static int rec_value(fparse *P, sframe *fr, int vt, const char *s, size_t n) {
             if (c < 0) {
                 char where[160], val[32];
                 copy_text(val, sizeof val, s, n);
-                return PERR(P, IO_EFORMAT, "%s: %s \"%s\" is not %s", rec_place(P, where, sizeof where), name, val,
+                return PERR(P, WC_EFORMAT, "%s: %s \"%s\" is not %s", rec_place(P, where, sizeof where), name, val,
                             fr->key == RK_HEAD ? "\"L\", \"R\" or \"?\"" : "\"CW\", \"CCW\" or \"?\"");
             }
             f->bare = 1;
@@ -1087,8 +1058,8 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
     reader *R = P->R;
     record *r = &R->rec;
     if (P->depth == 0) {
-        if (P->finished_top) return PERR(P, IO_EFORMAT, "text after the top-level object");
-        if (vt != V_MAP) return PERR(P, IO_EFORMAT, "top level is %s, not a JSON object", vt_name(vt));
+        if (P->finished_top) return PERR(P, WC_EFORMAT, "text after the top-level object");
+        if (vt != V_MAP) return PERR(P, WC_EFORMAT, "top level is %s, not a JSON object", vt_name(vt));
         P->started = 1;
         return push_frame(P, K_TOP, TK_OTHER);
     }
@@ -1099,12 +1070,12 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
     case K_TOP:
         switch (fr->key) {
         case TK_UNITS:
-            if (vt != V_MAP) return PERR(P, IO_EFORMAT, "units: expected an object, found %s", vt_name(vt));
+            if (vt != V_MAP) return PERR(P, WC_EFORMAT, "units: expected an object, found %s", vt_name(vt));
             P->saw_units = 1;
             return push_frame(P, K_UNITS, UK_N);
         case TK_META:
             if (vt == V_NULL) return 1;
-            if (vt != V_MAP) return PERR(P, IO_EFORMAT, "metadata: expected an object, found %s", vt_name(vt));
+            if (vt != V_MAP) return PERR(P, WC_EFORMAT, "metadata: expected an object, found %s", vt_name(vt));
             if (R->have_meta) return skip_value(P, vt);
             P->meta = yajl_gen_alloc(NULL);
             if (!P->meta) return NOMEM(P);
@@ -1123,10 +1094,10 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
                 P->data_array = 1;
                 return push_frame(P, K_DATA_ARR, 0);
             }
-            return PERR(P, IO_EFORMAT, "data: expected a record or an array of records, found %s", vt_name(vt));
+            return PERR(P, WC_EFORMAT, "data: expected a record or an array of records, found %s", vt_name(vt));
         case TK_FILES:
             if (vt == V_NULL) return 1;
-            if (vt != V_MAP) return PERR(P, IO_EFORMAT, "files: expected an object, found %s", vt_name(vt));
+            if (vt != V_MAP) return PERR(P, WC_EFORMAT, "files: expected an object, found %s", vt_name(vt));
             return push_frame(P, K_FILES, FK_OTHER);
         default:
             return skip_value(P, vt);
@@ -1134,7 +1105,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
     case K_UNITS:
         if (fr->key == UK_N) return skip_value(P, vt);
         if (vt != V_STR)
-            return PERR(P, IO_EFORMAT, "units.%s: expected a string, found %s", unit_keys[fr->key], vt_name(vt));
+            return PERR(P, WC_EFORMAT, "units.%s: expected a string, found %s", unit_keys[fr->key], vt_name(vt));
         free(P->units[fr->key]);
         P->units[fr->key] = malloc(n + 1);
         if (!P->units[fr->key]) return NOMEM(P);
@@ -1151,8 +1122,8 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         if (fr->kind == K_FILES && vt == V_ARR && key != FK_CURRENT) return push_frame(P, K_FILES_LIST, key);
         if (vt != V_STR) {
             if (fr->kind == K_FILES_LIST)
-                return PERR(P, IO_EFORMAT, "files.%s[%zu]: expected a file name, found %s", kname, idx, vt_name(vt));
-            return PERR(P, IO_EFORMAT, "files.%s: expected a file name, found %s", kname, vt_name(vt));
+                return PERR(P, WC_EFORMAT, "files.%s[%zu]: expected a file name, found %s", kname, idx, vt_name(vt));
+            return PERR(P, WC_EFORMAT, "files.%s: expected a file name, found %s", kname, vt_name(vt));
         }
         char *name = malloc(n + 1);
         if (!name) return NOMEM(P);
@@ -1170,7 +1141,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         return 1;
     }
     case K_DATA_ARR:
-        if (vt != V_MAP) return PERR(P, IO_EFORMAT, "data[%zu]: expected a record object, found %s", fr->idx, vt_name(vt));
+        if (vt != V_MAP) return PERR(P, WC_EFORMAT, "data[%zu]: expected a record object, found %s", fr->idx, vt_name(vt));
         P->rec_index = fr->idx++;
         record_reset(r);
         return push_frame(P, K_REC, RK_OTHER);
@@ -1183,7 +1154,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         if (vt == V_NUM) return num_or_err(P, s, n, &v, field);
         if (vt == V_NULL) {
             char where[160];
-            return PERR(P, IO_EFORMAT, "%s: %s is null (times must be numbers)", rec_place(P, where, sizeof where), field);
+            return PERR(P, WC_EFORMAT, "%s: %s is null (times must be numbers)", rec_place(P, where, sizeof where), field);
         }
         return type_err(P, field, vt, "a number");
     }
@@ -1210,7 +1181,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         if (vt == V_NUM) {
             if (g->keep) { /* the hot path: one coordinate */
                 if (json_number(s, n, &v) != 0) return num_or_err(P, s, n, &v, rec_keys[fr->key]);
-                if (g->v.n == g->v.cap && dvec_reserve(&g->v, g->v.n + 1)) return NOMEM(P);
+                if (g->v.n == g->v.cap && dvec_reserve_hint(&g->v, g->v.n + 1, &P->R->hint)) return NOMEM(P);
                 g->v.v[g->v.n++] = v;
                 return 1;
             }
@@ -1221,7 +1192,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         snprintf(field, sizeof field, "%s[%zu][%zu]", rec_keys[fr->key], P->st[P->depth - 2].idx - 1, j);
         if (vt == V_ARR) {
             char where[160];
-            return PERR(P, IO_EFORMAT, "%s: %s: arrays nested too deeply", rec_place(P, where, sizeof where), field);
+            return PERR(P, WC_EFORMAT, "%s: %s: arrays nested too deeply", rec_place(P, where, sizeof where), field);
         }
         return type_err(P, field, vt, "a number or null");
     }
@@ -1244,7 +1215,7 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         if (c < 0) {
             char where[160], val[32];
             copy_text(val, sizeof val, s, n);
-            return PERR(P, IO_EFORMAT, "%s: %s \"%s\" is not %s", rec_place(P, where, sizeof where), field, val,
+            return PERR(P, WC_EFORMAT, "%s: %s \"%s\" is not %s", rec_place(P, where, sizeof where), field, val,
                         fr->key == RK_HEAD ? "\"L\", \"R\" or \"?\"" : "\"CW\", \"CCW\" or \"?\"");
         }
         return bvec_push(&f->v, (unsigned char)c) ? NOMEM(P) : 1;
@@ -1335,7 +1306,7 @@ static int on_key(fparse *P, const char *k, size_t n) {
             record *r = &P->R->rec;
             if (r->seen & (1u << key)) {
                 char where[160];
-                return PERR(P, IO_EFORMAT, "%s: duplicate key \"%s\"", rec_place(P, where, sizeof where), rec_keys[key]);
+                return PERR(P, WC_EFORMAT, "%s: duplicate key \"%s\"", rec_place(P, where, sizeof where), rec_keys[key]);
             }
             r->seen |= 1u << key;
         }
@@ -1354,6 +1325,7 @@ static int on_key(fparse *P, const char *k, size_t n) {
 static int on_end(fparse *P) {
     if (P->depth <= 0) return 1;
     sframe fr = P->st[--P->depth];
+    P->hot = NULL;
     record *r = &P->R->rec;
     switch (fr.kind) {
     case K_TOP:
@@ -1363,7 +1335,7 @@ static int on_end(fparse *P) {
         return finish_record(P);
     case K_RAG_IN: {
         rag *g = rag_for(r, fr.key);
-        if (fr.idx > INT32_MAX) return PERR(P, IO_EFORMAT, "too many points in one frame");
+        if (fr.idx > INT32_MAX) return PERR(P, WC_EFORMAT, "too many points in one frame");
         if (ivec_push(&g->cnt, (int)fr.idx)) return NOMEM(P);
         if (!g->keep && (dvec_push(&g->sum, g->cur_sum) || ivec_push(&g->nsum, g->cur_n))) return NOMEM(P);
         return 1;
@@ -1474,6 +1446,36 @@ static const yajl_callbacks wcon_callbacks = {
     cb_start_map, cb_map_key, cb_end_map, cb_start_array, cb_end_array,
 };
 
+/* The fast path's number event: its value (when it has one) is used where cb_number would
+ * convert the text itself with json_number (a skeleton point; both round correctly, so the
+ * doubles are the same), the text everywhere else. */
+static int cb_number_value(void *c, const char *s, size_t n, const double *value) {
+    fparse *P = c;
+    dvec *h = P->hot; /* set only inside a frame array of x or y, where nothing is skipped */
+    if (value && h) {
+        P->st[P->depth - 1].idx++;
+        if (h->n == h->cap && dvec_reserve_hint(h, h->n + 1, &P->R->hint)) return NOMEM(P);
+        h->v[h->n++] = *value;
+        return 1;
+    }
+    return cb_number(c, s, n);
+}
+
+/* The bulk lane: the points of a frame array of x or y, k at a time. */
+static int cb_want_numbers(void *c) { return ((fparse *)c)->hot != NULL; }
+
+static int cb_numbers(void *c, const double *v, size_t k) {
+    fparse *P = c;
+    P->st[P->depth - 1].idx += k;
+    if (dvec_reserve_hint(P->hot, P->hot->n + k, &P->R->hint)) return NOMEM(P);
+    return dvec_append(P->hot, v, k) ? NOMEM(P) : 1;
+}
+
+static const wcon_fast_events wcon_fast_callbacks = {
+    cb_null,      cb_bool,        cb_number_value, cb_string,       cb_start_map,   cb_map_key,
+    cb_end_map,   cb_start_array, cb_end_array,    cb_want_numbers, cb_numbers,
+};
+
 /* ---- units and per-file conversion ---------------------------------------------------------- */
 
 /* A conversion v -> v * mul / div: a power of ten below the target unit is applied as an
@@ -1488,11 +1490,11 @@ static inline double apply(scale c, double v) { return c.div == 1.0 ? v * c.mul 
 static int unit_scale(fparse *P, int k, int want, scale *c) {
     io_wcon_unit u;
     char why[160];
-    if (!P->units[k]) return PERR(P, IO_EFORMAT, "units: no unit for \"%s\"", unit_keys[k]), -1;
+    if (!P->units[k]) return PERR(P, WC_EFORMAT, "units: no unit for \"%s\"", unit_keys[k]), -1;
     if (io_wcon_unit_parse(P->units[k], &u, why, sizeof why) != 0)
-        return PERR(P, IO_EFORMAT, "units.%s: %s", unit_keys[k], why), -1;
+        return PERR(P, WC_EFORMAT, "units.%s: %s", unit_keys[k], why), -1;
     if (io_wcon_unit_kind(&u) != want)
-        return PERR(P, IO_EFORMAT, "units.%s: \"%s\" is not a %s", unit_keys[k], P->units[k], want == 1 ? "length" : "time"), -1;
+        return PERR(P, WC_EFORMAT, "units.%s: \"%s\" is not a %s", unit_keys[k], P->units[k], want == 1 ? "length" : "time"), -1;
     int target = want == 1 ? -6 : 0;
     if (u.e10 - target >= 0 || u.e10 - target < -22) {
         c->mul = io_wcon_unit_factor(&u, target);
@@ -1575,6 +1577,7 @@ typedef struct {
     zip_file_t *z;
     const char *buf;
     size_t len, pos;
+    size_t size; /* bytes of text when known (file size, zip entry size, buffer length), else 0 */
 } source;
 
 static long src_read(source *s, char *out, size_t n) {
@@ -1625,21 +1628,30 @@ static void syntax_err(fparse *P, yajl_handle h, const unsigned char *chunk, siz
         yajl_free_error(h, msg);
     }
     size_t line = lines_before + (chunk ? count_nl((const char *)chunk, off) : 0) + 1;
-    PERR(P, IO_EFORMAT, "line %zu, byte %llu: JSON %s%s", line, before + off, text, at_eof ? " (file truncated?)" : "");
+    PERR(P, WC_EFORMAT, "line %zu, byte %llu: JSON %s%s", line, before + off, text, at_eof ? " (file truncated?)" : "");
 }
 
-/* Parse one WCON text; the caller then reads P->next/prev. Returns IO_OK or the error code. */
-static int parse_source(reader *R, fparse *P, const char *name, source *src) {
-    memset(P, 0, sizeof *P);
-    P->R = R;
-    P->name = name;
+static long src_read_cb(void *s, char *out, size_t n) { return src_read(s, out, n); }
+
+/* The fast path over one source: 1 when it parsed it, 0 when everything must be read again
+ * with yajl (R->fast_failed set, and R->rc so that no further file is read). */
+static int parse_fast(reader *R, fparse *P, const char *name, source *src) {
+    wcon_fast_input in = {src->size, src_read_cb, src};
+    if (R->fast(&in, &wcon_fast_callbacks, P) == WCON_FAST_OK && !R->rc) return 1;
+    R->fast_failed = 1;
+    if (!R->rc) set_err(R, WC_EFORMAT, name, "fast path declined");
+    return 0;
+}
+
+/* yajl over one source: 1 when it parsed it, 0 on an error (set in R). */
+static int parse_yajl(reader *R, fparse *P, const char *name, source *src) {
     char *buf = malloc(WCON_CHUNK);
     yajl_handle h = yajl_alloc(&wcon_callbacks, NULL, P);
     if (!buf || !h) {
         free(buf);
         if (h) yajl_free(h);
-        set_err(R, IO_ENOMEM, name, "out of memory");
-        return R->rc;
+        set_err(R, WC_ENOMEM, name, "out of memory");
+        return 0;
     }
     unsigned long long before = 0;
     size_t lines = 0;
@@ -1647,7 +1659,7 @@ static int parse_source(reader *R, fparse *P, const char *name, source *src) {
     for (;;) {
         long k = src_read(src, buf, WCON_CHUNK);
         if (k < 0) {
-            set_err(R, IO_EOPEN, name, "read error after byte %llu", before);
+            set_err(R, WC_EOPEN, name, "read error after byte %llu", before);
             failed = 1;
             break;
         }
@@ -1659,7 +1671,7 @@ static int parse_source(reader *R, fparse *P, const char *name, source *src) {
             if (st == yajl_status_error)
                 syntax_err(P, h, (const unsigned char *)buf, (size_t)k, before, lines, yajl_get_bytes_consumed(h), 0);
             else if (!R->rc)
-                set_err(R, IO_EFORMAT, name, "parse stopped");
+                set_err(R, WC_EFORMAT, name, "parse stopped");
             failed = 1;
             break;
         }
@@ -1668,7 +1680,7 @@ static int parse_source(reader *R, fparse *P, const char *name, source *src) {
     }
     if (!failed) {
         if (!nonws) {
-            set_err(R, IO_EFORMAT, name, "file is empty");
+            set_err(R, WC_EFORMAT, name, "file is empty");
             failed = 1;
         } else {
             yajl_status st = yajl_complete_parse(h);
@@ -1682,9 +1694,21 @@ static int parse_source(reader *R, fparse *P, const char *name, source *src) {
     }
     yajl_free(h);
     free(buf);
-    if (!failed) {
-        if (!P->saw_units) set_err(R, IO_EFORMAT, name, "no \"units\" object (required)");
-        else if (!P->saw_data) set_err(R, IO_EFORMAT, name, "no \"data\" (required)");
+    return !failed;
+}
+
+/* Parse one WCON text; the caller then reads P->next/prev. Returns WC_OK or the error code. */
+static int parse_source(reader *R, fparse *P, const char *name, source *src) {
+    memset(P, 0, sizeof *P);
+    P->R = R;
+    P->name = name;
+    if (!R->hint_bytes || R->nchunks == 0) { /* a zip's total reserves once, at its first entry */
+        R->hint.each = (R->hint_bytes ? R->hint_bytes : src->size) / 12;
+        R->hint.left = 2 * R->hint.each; /* x and y */
+    }
+    if (R->fast ? parse_fast(R, P, name, src) : parse_yajl(R, P, name, src)) {
+        if (!P->saw_units) set_err(R, WC_EFORMAT, name, "no \"units\" object (required)");
+        else if (!P->saw_data) set_err(R, WC_EFORMAT, name, "no \"data\" (required)");
         else if (convert_file(P) == 0) R->nchunks++;
     }
     if (!R->rc && R->first_name[0] == 0) snprintf(R->first_name, sizeof R->first_name, "%s", name);
@@ -1729,7 +1753,7 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         if (!tk || !keep) {
             free(tk);
             free(keep);
-            return IO_ENOMEM;
+            return WC_ENOMEM;
         }
         for (size_t i = 0; i < nf; i++) {
             tk[i].t = w->t.v[i];
@@ -1748,8 +1772,8 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         if (w->cnt.v[FR(k)] > npts) npts = w->cnt.v[FR(k)];
     if (npts == 0) {
         free(keep);
-        set_err(R, IO_EVALUE, R->first_name, "worm \"%s\" has no points (empty x/y arrays)", w->id);
-        return IO_EVALUE;
+        set_err(R, WC_EVALUE, R->first_name, "worm \"%s\" has no points (empty x/y arrays)", w->id);
+        return WC_EVALUE;
     }
     int uniform = 1;
     for (size_t i = 0; i < nf && uniform; i++)
@@ -1775,7 +1799,7 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         if (!off || !o->t || !o->x || !o->y) {
             free(off);
             free(keep);
-            return IO_ENOMEM;
+            return WC_ENOMEM;
         }
         size_t p = 0;
         for (size_t i = 0; i < nf; i++) {
@@ -1798,7 +1822,7 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         o->cy = malloc(K * sizeof *o->cy);
         if (!o->cx || !o->cy) {
             free(keep);
-            return IO_ENOMEM;
+            return WC_ENOMEM;
         }
         for (size_t k = 0; k < K; k++) {
             o->cx[k] = w->cx.d.v[FR(k)];
@@ -1809,7 +1833,7 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         double *dt = malloc((K - 1) * sizeof *dt);
         if (!dt) {
             free(keep);
-            return IO_ENOMEM;
+            return WC_ENOMEM;
         }
         for (size_t k = 1; k < K; k++) dt[k - 1] = o->t[k] - o->t[k - 1];
         qsort(dt, K - 1, sizeof *dt, dbl_cmp);
@@ -1842,13 +1866,13 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
     o->holds = npts >= 2 ? IO_HOLDS_SKELETON : w->has_perimeter ? IO_HOLDS_PERIMETER : IO_HOLDS_CENTROID;
 #undef FR
     free(keep);
-    return IO_OK;
+    return WC_OK;
 }
 
 static int finish(reader *R, io_recording *rec) {
     memset(rec, 0, sizeof *rec);
     if (R->def && R->def->worm && R->nworms == 0) {
-        set_err(R, IO_EARG, R->first_name, "no worm with id \"%s\"", R->def->worm);
+        set_err(R, WC_EARG, R->first_name, "no worm with id \"%s\"", R->def->worm);
         return R->rc;
     }
     snprintf(rec->format, sizeof rec->format, "wcon");
@@ -1862,14 +1886,14 @@ static int finish(reader *R, io_recording *rec) {
     if (R->nworms) {
         rec->worms = calloc(R->nworms, sizeof *rec->worms);
         if (!rec->worms) {
-            set_err(R, IO_ENOMEM, R->first_name, "out of memory");
+            set_err(R, WC_ENOMEM, R->first_name, "out of memory");
             return R->rc;
         }
     }
     for (size_t i = 0; i < R->nworms; i++) {
         int rc = build_worm(R, R->worms[i], &rec->worms[i]);
         rec->nworms = (int)i + 1;
-        if (rc != IO_OK) {
+        if (rc != WC_OK) {
             if (!R->rc) set_err(R, rc, R->first_name, "out of memory");
             io_recording_free(rec);
             return R->rc;
@@ -1879,7 +1903,7 @@ static int finish(reader *R, io_recording *rec) {
     }
     rec->metadata_json = R->metadata_json;
     R->metadata_json = NULL;
-    return IO_OK;
+    return WC_OK;
 }
 
 /* ---- chunk links ------------------------------------------------------------------------------------ */
@@ -1968,37 +1992,37 @@ static int queue_links(reader *R, fparse *P, const char *from, const char *errna
             const char *link = lists[l]->v[i];
             char path[4096];
             if (resolve_link(from, P->cur_name, link, path, sizeof path) != 0) {
-                set_err(R, IO_EFORMAT, errname, "files.%s: refusing link \"%s\" (must be a relative name without \"..\")",
+                set_err(R, WC_EFORMAT, errname, "files.%s: refusing link \"%s\" (must be a relative name without \"..\")",
                         l ? "prev" : "next", link);
                 return -1;
             }
             char *key;
             if (inzip) {
                 if (zip_name_locate(za, path, 0) < 0) {
-                    set_err(R, IO_EOPEN, errname, "files.%s: \"%s\" is not in the archive", l ? "prev" : "next", path);
+                    set_err(R, WC_EOPEN, errname, "files.%s: \"%s\" is not in the archive", l ? "prev" : "next", path);
                     return -1;
                 }
                 key = strdup(path);
             } else {
                 FILE *f = fopen(path, "rb");
                 if (!f) {
-                    set_err(R, IO_EOPEN, errname, "files.%s: cannot open \"%s\": %s", l ? "prev" : "next", path, strerror(errno));
+                    set_err(R, WC_EOPEN, errname, "files.%s: cannot open \"%s\": %s", l ? "prev" : "next", path, strerror(errno));
                     return -1;
                 }
                 fclose(f);
                 key = file_key(path);
             }
             if (!key) {
-                set_err(R, IO_ENOMEM, errname, "out of memory");
+                set_err(R, WC_ENOMEM, errname, "out of memory");
                 return -1;
             }
             int rc = 0;
             if (!pathset_has(q, key)) {
                 if (q->n >= WCON_MAX_FILES) {
-                    set_err(R, IO_EFORMAT, errname, "files: more than %d linked files", WCON_MAX_FILES);
+                    set_err(R, WC_EFORMAT, errname, "files: more than %d linked files", WCON_MAX_FILES);
                     rc = -1;
                 } else if (pathset_add(q, path, key)) {
-                    set_err(R, IO_ENOMEM, errname, "out of memory");
+                    set_err(R, WC_ENOMEM, errname, "out of memory");
                     rc = -1;
                 }
             }
@@ -2020,7 +2044,7 @@ static int read_zip(reader *R, const char *path) {
     if (!za) {
         zip_error_t ze;
         zip_error_init_with_code(&ze, zerr);
-        set_err(R, IO_EOPEN, path, "cannot open as a zip archive: %s", zip_error_strerror(&ze));
+        set_err(R, WC_EOPEN, path, "cannot open as a zip archive: %s", zip_error_strerror(&ze));
         zip_error_fini(&ze);
         return R->rc;
     }
@@ -2031,25 +2055,29 @@ static int read_zip(reader *R, const char *path) {
         if (nm && has_wcon_ext(nm) && strncmp(nm, "__MACOSX/", 9) != 0) {
             if (first < 0) first = i;
             nw++;
+            zip_stat_t zs; /* every chunk's text: the worms' arrays are reserved for all of it */
+            if (zip_stat_index(za, (zip_uint64_t)i, 0, &zs) == 0 && (zs.valid & ZIP_STAT_SIZE)) R->hint_bytes += (size_t)zs.size;
         }
     }
     if (first < 0) {
         zip_close(za);
-        set_err(R, IO_EFORMAT, path, "the archive holds no .wcon file");
+        set_err(R, WC_EFORMAT, path, "the archive holds no .wcon file");
         return R->rc;
     }
     pathset q = {0};
     const char *fn = zip_get_name(za, (zip_uint64_t)first, 0);
-    if (pathset_add(&q, fn, fn)) set_err(R, IO_ENOMEM, path, "out of memory");
+    if (pathset_add(&q, fn, fn)) set_err(R, WC_ENOMEM, path, "out of memory");
     for (size_t qi = 0; !R->rc && qi < q.n; qi++) {
         char name[4600];
         snprintf(name, sizeof name, "%s:%s", path, q.path[qi]);
         zip_file_t *zf = zip_fopen(za, q.path[qi], 0);
         if (!zf) {
-            set_err(R, IO_EOPEN, name, "cannot read from the archive: %s", zip_strerror(za));
+            set_err(R, WC_EOPEN, name, "cannot read from the archive: %s", zip_strerror(za));
             break;
         }
-        source src = {NULL, zf, NULL, 0, 0};
+        source src = {NULL, zf, NULL, 0, 0, 0};
+        zip_stat_t zs;
+        if (zip_stat(za, q.path[qi], 0, &zs) == 0 && (zs.valid & ZIP_STAT_SIZE)) src.size = (size_t)zs.size;
         fparse P;
         parse_source(R, &P, name, &src);
         zip_fclose(zf);
@@ -2057,7 +2085,7 @@ static int read_zip(reader *R, const char *path) {
         fparse_free(&P);
     }
     if (!R->rc && (zip_int64_t)q.n < nw)
-        set_err(R, IO_EFORMAT, path, "%lld .wcon file(s) in the archive are not linked from \"%s\" (files.next/prev)",
+        set_err(R, WC_EFORMAT, path, "%lld .wcon file(s) in the archive are not linked from \"%s\" (files.next/prev)",
                 (long long)(nw - (zip_int64_t)q.n), fn);
     pathset_free(&q);
     zip_close(za);
@@ -2067,15 +2095,17 @@ static int read_zip(reader *R, const char *path) {
 static int read_files(reader *R, const char *path) {
     pathset q = {0};
     char *key = file_key(path);
-    if (!key || pathset_add(&q, path, key)) set_err(R, IO_ENOMEM, path, "out of memory");
+    if (!key || pathset_add(&q, path, key)) set_err(R, WC_ENOMEM, path, "out of memory");
     free(key);
     for (size_t qi = 0; !R->rc && qi < q.n; qi++) {
         FILE *f = fopen(q.path[qi], "rb");
         if (!f) {
-            set_err(R, IO_EOPEN, q.path[qi], "cannot open: %s", strerror(errno));
+            set_err(R, WC_EOPEN, q.path[qi], "cannot open: %s", strerror(errno));
             break;
         }
-        source src = {f, NULL, NULL, 0, 0};
+        source src = {f, NULL, NULL, 0, 0, 0};
+        struct stat st;
+        if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode)) src.size = (size_t)st.st_size;
         fparse P;
         parse_source(R, &P, q.path[qi], &src);
         fclose(f);
@@ -2088,52 +2118,80 @@ static int read_files(reader *R, const char *path) {
 
 /* ---- public ------------------------------------------------------------------------------------------- */
 
-int io_read_wcon(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
-    if (err && errlen) err[0] = 0;
-    if (!path || !rec) {
-        if (err && errlen) snprintf(err, errlen, "io_read_wcon: no file given");
-        return IO_EARG;
-    }
-    memset(rec, 0, sizeof *rec);
-    reader R;
-    memset(&R, 0, sizeof R);
-    R.def = def;
-    R.err = err;
-    R.errlen = errlen;
+/* One pass over a file (or a zip of files) with the parser chosen in R->fast. */
+static int read_path(reader *R, const char *path) {
     FILE *f = fopen(path, "rb");
     if (!f) {
-        set_err(&R, IO_EOPEN, path, "cannot open: %s", strerror(errno));
-        return R.rc;
+        set_err(R, WC_EOPEN, path, "cannot open: %s", strerror(errno));
+        return R->rc;
     }
     unsigned char magic[4] = {0};
     size_t nm = fread(magic, 1, 4, f);
     fclose(f);
-    if (nm == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) read_zip(&R, path);
-    else read_files(&R, path);
+    if (nm == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) return read_zip(R, path);
+    return read_files(R, path);
+}
+
+static void reader_init(reader *R, const io_read_def *def, char *err, size_t errlen, int parser) {
+    memset(R, 0, sizeof *R);
+    R->def = def;
+    R->err = err;
+    R->errlen = errlen;
+    R->fast = parser == WCON_PARSER_YAJL ? NULL : wcon_fast_get();
+}
+
+/* The fast path first (when loaded); when it declines, everything again with yajl. */
+static int read_with(const char *name, const char *path, const char *buf, size_t len, const io_read_def *def,
+                     io_recording *rec, char *err, size_t errlen, int parser) {
+    reader R;
+    reader_init(&R, def, err, errlen, parser);
+    if (parser == WCON_PARSER_FAST && !R.fast) return WCON_FAST_NOT_USED;
+    for (;;) {
+        if (path) {
+            read_path(&R, path);
+        } else {
+            source src = {NULL, NULL, buf ? buf : "", len, 0, len};
+            fparse P;
+            parse_source(&R, &P, name, &src);
+            fparse_free(&P);
+        }
+        if (!R.fast_failed) break;
+        reader_free(&R);
+        if (err && errlen) err[0] = 0;
+        if (parser == WCON_PARSER_FAST) return WCON_FAST_NOT_USED;
+        reader_init(&R, def, err, errlen, WCON_PARSER_YAJL);
+    }
     int rc = R.rc ? R.rc : finish(&R, rec);
     reader_free(&R);
     return rc;
 }
 
-int io_read_wcon_buffer(const char *name, const char *buf, size_t len, const io_read_def *def, io_recording *rec,
-                        char *err, size_t errlen) {
+int io_read_wcon_with(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen,
+                      int parser) {
+    if (err && errlen) err[0] = 0;
+    if (!path || !rec) {
+        return wc_fail(WC_EARG, err, errlen, "io_read_wcon: no file given");
+    }
+    memset(rec, 0, sizeof *rec);
+    return read_with(path, path, NULL, 0, def, rec, err, errlen, parser);
+}
+
+int io_read_wcon(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
+    return io_read_wcon_with(path, def, rec, err, errlen, WCON_PARSER_AUTO);
+}
+
+int io_read_wcon_buffer_with(const char *name, const char *buf, size_t len, const io_read_def *def,
+                             io_recording *rec, char *err, size_t errlen, int parser) {
     if (err && errlen) err[0] = 0;
     if (!name) name = "(buffer)";
     if (!rec || (!buf && len)) {
-        if (err && errlen) snprintf(err, errlen, "%s: no buffer given", name);
-        return IO_EARG;
+        return wc_fail(WC_EARG, err, errlen, "%s: no buffer given", name);
     }
     memset(rec, 0, sizeof *rec);
-    reader R;
-    memset(&R, 0, sizeof R);
-    R.def = def;
-    R.err = err;
-    R.errlen = errlen;
-    source src = {NULL, NULL, buf ? buf : "", len, 0};
-    fparse P;
-    parse_source(&R, &P, name, &src);
-    fparse_free(&P);
-    int rc = R.rc ? R.rc : finish(&R, rec);
-    reader_free(&R);
-    return rc;
+    return read_with(name, NULL, buf, len, def, rec, err, errlen, parser);
+}
+
+int io_read_wcon_buffer(const char *name, const char *buf, size_t len, const io_read_def *def, io_recording *rec,
+                        char *err, size_t errlen) {
+    return io_read_wcon_buffer_with(name, buf, len, def, rec, err, errlen, WCON_PARSER_AUTO);
 }

@@ -16,8 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "rft.h"
-#include "rft_kin_priv.h"
+#include "rft/rft.h"
+#include "rft/rft_kin_priv.h"
 
 typedef struct frame_geom {
     int np;
@@ -198,14 +198,14 @@ static int solve_frame(const frame_geom *G, const coeffs *c, int max_iter, doubl
 
 int rft_power_solve(const rft_kin *k, const rft_power_def *p, double *rbm, int *nfail, int *fail_idx) {
     if (nfail) *nfail = 0;
-    if (!k || k->nframes < 2 || !p) return RFT_EARG;
+    if (!k || k->nframes < 2 || !p) return WC_EARG;
     if (!(p->gamma_t > 0) || !(p->gamma_n > 0) || !(p->beta_t > 0) || !(p->beta_n > 0) ||
         !(p->vel_scale > 0))
-        return RFT_EARG;
+        return WC_EARG;
     const int np = k->npts, n = k->nframes - 1;
     const size_t P = (size_t)np;
     double *w = malloc(sizeof(double) * 4 * P);
-    if (!w) return RFT_ENOMEM;
+    if (!w) return WC_ENOMEM;
     double *ct = w, *cn = w + P, *vt = w + 2 * P, *vn = w + 3 * P;
     coeffs c;
     /* Fig4_SCRIPT.m: beta * convFact^gamma expresses Rabets' coefficients in L/frame units */
@@ -246,6 +246,13 @@ int rft_power_solve(const rft_kin *k, const rft_power_def *p, double *rbm, int *
                 if (isfinite(Ui[0]) && isfinite(Ui[1]) && isfinite(Ui[2])) {
                     compass(&G, &c, Ui, 3000);
                     ok = stationary(&G, &c, Ui, 1e-9);
+                    /* the compass search ends near the minimum: Newton from there */
+                    double Uc[3] = {Ui[0], Ui[1], Ui[2]};
+                    if (!ok && solve_frame(&G, &c, 4 * p->max_iter, p->tol, Uc) &&
+                        potential(&G, &c, Uc) <= potential(&G, &c, Ui)) {
+                        memcpy(Ui, Uc, sizeof Uc);
+                        ok = 1;
+                    }
                 }
             }
         }
@@ -264,7 +271,7 @@ int rft_power_solve(const rft_kin *k, const rft_power_def *p, double *rbm, int *
     }
     free(w);
     if (nfail) *nfail = fails;
-    return RFT_OK;
+    return WC_OK;
 }
 
 double rft_power_objective(const rft_kin *k, const double *rbm) {

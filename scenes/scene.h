@@ -17,22 +17,13 @@
 #include <stddef.h>
 #include <stdio.h>
 
-#include "neuro.h"
-#include "sim.h"
+#include "base/base.h"
+#include "neuro/neuro.h"
+#include "sim/sim.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-enum {
-    SCENE_OK = 0,
-    SCENE_EOPEN = -1,   /* file missing or unreadable */
-    SCENE_ESYNTAX = -2, /* not INI, unknown section/key, duplicate key */
-    SCENE_EVALUE = -3,  /* bad value */
-    SCENE_ENOMEM = -4,  /* allocation failed */
-    SCENE_EBUILD = -5   /* the scene is consistent but the model could not be built (e.g. the
-                           replay file cannot be read) */
-};
 
 #define SCENE_PATH_MAX 4096
 #define SCENE_SWEEP_MAX 8
@@ -77,7 +68,7 @@ int scene_set(scene *sc, const char *assignment, char *err, size_t errlen);
 double scene_dt(const scene *sc);
 /* The drag the scene's medium (drag.medium, rft_medium_lookup) gives, written into *sd: for the
  * linear law alpha_t and K from the medium table, except the keys the scene set itself (a
- * hand-set alpha_t or ratio wins). No medium: *sd unchanged. SCENE_OK or SCENE_EVALUE. */
+ * hand-set alpha_t or ratio wins). No medium: *sd unchanged. WC_OK or WC_EVALUE. */
 int scene_apply_medium(const scene *sc, sim_def *sd, char *err, size_t errlen);
 /* Build the model: checks everything, loads the replay file when the timeline replays. */
 int scene_build(const scene *sc, sim_model **out, char *err, size_t errlen);
@@ -85,8 +76,39 @@ int scene_build(const scene *sc, sim_model **out, char *err, size_t errlen);
 void scene_describe_keys(FILE *f);
 /* Write the scene's settings as INI text (all keys, current values): a reproducible record. */
 int scene_write(const scene *sc, FILE *f);
-/* The same as one JSON object {"section.key": value, ...} (numbers as numbers). */
-int scene_write_json(const scene *sc, FILE *f);
+/* The same as one JSON object {"section.key": value, ...} (numbers as numbers), written as the
+ * next value of j (base's JSON writer). WC_OK or WC_ENOMEM. */
+int scene_write_json(const scene *sc, wc_json *j);
+
+/* ---- running a scene: the pipeline of `wormcrawl run`, `sweep` and `render SCENE` -------- */
+
+typedef struct scene_run_def {
+    double seconds;  /* simulated time, s; 0 = the scene's run.duration_s (a smaller value
+                        simulates only that far, as `render SCENE --to` does) */
+    int measure;     /* 1 = measure the kinematics of the recording (default), 0 = do not */
+} scene_run_def;
+
+/* Defaults: the scene's duration, kinematics measured. */
+scene_run_def scene_run_default_def(void);
+
+/* Everything a run produced; the caller owns it and frees it with scene_result_free. */
+typedef struct scene_result {
+    sim_model *model;     /* the model built from the scene (timeline, body, drag) */
+    sim_state *state;     /* its state at the end of the run (health maxima, time, steps) */
+    sim_recording rec;    /* the frames */
+    sim_kinematics kin;   /* measures of rec; NaN when not measured or when measuring failed */
+    int kin_status;       /* 0, or why the measures are missing (kin_err: one line) */
+    char kin_err[512];
+    double wall_s;        /* wall-clock time of the simulation itself, s */
+} scene_result;
+
+/* Build the scene's model and a state, run it for def->seconds (def NULL: defaults) sampling
+ * the scene's frame rate and points, and measure the recording. Returns 0, or the failing
+ * stage's code with "FILE: what" in err (nothing kept in out). A run too short to measure is
+ * not a failure: kin_status says so. */
+int scene_run(const scene *sc, const scene_run_def *def, scene_result *out, char *err, size_t errlen);
+/* Free a result (a zeroed one is fine). */
+void scene_result_free(scene_result *r);
 
 #ifdef __cplusplus
 }

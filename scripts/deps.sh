@@ -5,13 +5,18 @@ set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config          # toolchain
   libyajl-dev                               # streaming JSON (WCON)
+  libsimdjson-dev                           # fast WCON reading (optional module; yajl is the fallback)
   libmatio-dev libhdf5-dev zlib1g-dev       # Worm Tracker 2 .mat (v5 and v7.3), Tierpsy HDF5
   libzip-dev                                # .wcon.zip
+  libbz2-dev liblzma-dev libzstd-dev libssl-dev  # what libzip.pc's static link names (-lbz2,
+                                            # -llzma, -lzstd, -lssl -lcrypto: Debian 12 and 13),
+                                            # for `pkg-config --static --libs wormcrawl`
   libcairo2-dev                             # plots
   libode-dev libinih-dev                    # simulator, scene files
   libosmesa6-dev libpng-dev ffmpeg          # offscreen rendering, PNG, MP4
   libcmocka-dev                             # tests
   python3-jsonschema                        # tests: WCON writer output checked against the schema
+  python3-dev python3-numpy python3-pytest  # the Python package (python/) and its tests
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -19,10 +19,16 @@
  * RFT force of its points' tangential and normal velocities, integrated along the segment by
  * 3-point Gauss quadrature, which includes the rotational drag of its spin: a symmetric 3 x 3
  * matrix M on (v_t, v_n, omega) per segment and step. For a straight segment and the linear law
- * M = diag(c_t l, c_n l, c_n l^3/12); the default "smooth" quadrature lets the local tangent
- * turn along the segment like the smooth body through the chain (bisectors of the end joints),
- * which makes the chain converge to the continuum much faster in N (0.3 % at N = 25 against
- * 1.8 % for straight segments). The default implicit scheme is backward Euler for the
+ * M = diag(c_t l, c_n l, c_n l^3/12); the "smooth" tangent turns along the segment like the
+ * smooth body through the chain (bisectors of the end joints), which makes the chain converge
+ * to continuum RFT much faster in N (0.3 % at N = 25 against 1.8 % for straight segments); the
+ * default "reference" tangent adds to it the difference between the chord over +-L/48 of the
+ * smooth centreline and its tangent: the tangent that Keaveny & Brown's discretisation (and so
+ * `predict`) measures by central differences of 49-point skeletons. That chord sees a wave's
+ * tangent-angle amplitude (kh)^2/6 smaller (0.7 % at lambda = 0.65 L), which makes predict 0.8 %
+ * too fast for a continuum worm at its true K and, because the slip saturates in K, fit K 8 % low
+ * at 40 and 19 % low at 100; with the reference tangent a simulated K is the K predict fits
+ * (within 1 %; README, "The simulated worm"). The default implicit scheme is backward Euler for the
  * overdamped body: the segment mass is augmented by min(M_tt, M_nn) dt and its moment of inertia
  * by M_ww dt while -min(M_tt, M_nn) v and -M_ww omega are applied as forces, which makes that
  * part of the drag exactly implicit; one ODE linear motor per segment along the axis with the
@@ -34,14 +40,14 @@
  *
  * Health check after every step: NaN/Inf anywhere, runaway drag power (energy), and the RMS
  * difference between the body's curvature and the commanded (preferred) curvature. A failed
- * check stops the run with SIM_EUNSTABLE and a message naming the simulated time.
+ * check stops the run with WC_EUNSTABLE and a message naming the simulated time.
  *
  * Conventions: lab frame x, y in micrometres (the plate, z up), time in seconds, arclength s
  * from the head (s = 0) to the tail (s = 1) in body lengths L, curvature d(phi)/ds in 1/L with
  * phi the direction of the body axis pointing to the head, positive = ventral (the worm's right
  * side seen from above, WCON "CW" from the head). Internally ODE works in units of L, s and the
  * drag force c_t L (L/s).
- * Errors: negative SIM_E* codes plus a one-line message "sim: place: what is wrong".
+ * Errors: negative WC_E* status codes (base/base.h) plus a one-line message "sim: place: what is wrong".
  * ODE is initialised once per process (thread-safe); its message handlers are silenced.
  */
 #ifndef WORMCRAWL_SIM_H
@@ -49,28 +55,27 @@
 
 #include <stddef.h>
 
-#include "neuro.h"
-#include "rft.h"
+#include "base/base.h"
+#include "neuro/neuro.h"
+#include "rft/rft.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-enum {
-    SIM_OK = 0,
-    SIM_EARG = -1,      /* bad parameter or argument */
-    SIM_EVALUE = -2,    /* unusable data (e.g. NaN skeletons, too few frames) */
-    SIM_ENOMEM = -3,    /* allocation failed */
-    SIM_EUNSTABLE = -4, /* the health check stopped the run */
-    SIM_EODE = -5       /* ODE could not be initialised */
-};
-
 typedef enum { SIM_DRAG_LINEAR = 0, SIM_DRAG_POWER = 1 } sim_drag_law;
 typedef enum { SIM_SCHEME_IMPLICIT = 0, SIM_SCHEME_EXPLICIT = 1 } sim_drag_scheme;
-/* How RFT is integrated over a segment: SMOOTH lets the local tangent turn along the segment
- * as the smooth body through the chain would (default: converges much faster in N), SEGMENT is
- * the exact drag of the straight rigid segment. */
-typedef enum { SIM_QUAD_SMOOTH = 0, SIM_QUAD_SEGMENT = 1 } sim_drag_quadrature;
+/* The local tangent that RFT is evaluated with along a segment (sim.h head):
+ * REFERENCE (default) the tangent Keaveny & Brown's skeletons measure: the chord of the smooth
+ *           centreline over +-1/(reference_points - 1) L (central differences of points that
+ *           far apart, one-sided at the ends), so that a simulated K is the K `predict` fits;
+ * SMOOTH    the smooth centreline's own tangent (the continuum limit of RFT);
+ * SEGMENT   the straight segment's direction (the exact drag of the rigid chain). */
+typedef enum {
+    SIM_QUAD_SMOOTH = 0,
+    SIM_QUAD_SEGMENT = 1,
+    SIM_QUAD_REFERENCE = 2
+} sim_drag_quadrature;
 
 typedef struct sim_body_def {
     int segments;          /* rigid segments N, 12..100 (default 25) */
@@ -93,15 +98,18 @@ typedef struct sim_drag_def {
                                   ratio_ref)^alpha_t_exponent, so that a sweep over K can follow
                                   a path of media (e.g. buffer -> agar); 0 = alpha_t fixed (0) */
     double ratio_ref;          /* linear: K at which alpha_t_Ns_m2 applies, [1, 1e4] (40) */
-    rft_power_def power;       /* power law: beta_t/n, gamma_t/n, vel_scale (rft's defaults) */
+    rft_power_def power;       /* power law: beta_t/n (per (um/s)^gamma), gamma_t/n: Rabets et al.
+                                  2014 at 2 % agar (rft_power_default_def; rft_power_agar and
+                                  rft_power_medium give the other media); vel_scale is unused */
     double power_phi;          /* power law: Keaveny & Brown's scale phi on top of power (1) */
-    double power_force_N_m;    /* power law: force per length for beta * |u|^gamma = 1, N/m (1e-6) */
-    double power_fps;          /* power law: velocities enter as L/frame at this rate, times
-                                  power.vel_scale, as in rft_power_solve (30 1/s) */
+    double power_force_N_m;    /* power law: force per length for beta * |u / (um/s)|^gamma = 1,
+                                  N/m (1e-6) */
     double power_min_speed_um_s; /* power law: speeds below this use the secant coefficient
                                     at this speed (regularises gamma < 1), um/s (1) */
     sim_drag_scheme scheme;    /* implicit (default) or explicit */
-    sim_drag_quadrature quadrature; /* smooth (default) or segment */
+    sim_drag_quadrature quadrature; /* reference (default), smooth or segment */
+    int reference_points;      /* reference: points per skeleton whose central differences give
+                                  the tangent, 3..1001 (49, as rft_preprocess) */
 } sim_drag_def;
 
 /* The tangential drag coefficient a linear-law def stands for, N s/m^2:
@@ -134,6 +142,10 @@ typedef struct sim_def {
 
 /* Defaults: 25 segments, 1 mm x 40 um, K = 40 linear implicit drag on agar, dt = 1/60 s. */
 sim_def sim_default_def(void);
+/* The body's radius, um, at npts (>= 2) points equally spaced from the head (0) to the tail
+ * (npts - 1): the taper the segments are built with, r_max sqrt(1 - |2u - 1|^4), at least
+ * r_max / 10 (for drawing the simulated body). */
+void sim_body_radius_profile(const sim_body_def *b, int npts, double *r_um);
 
 typedef struct sim_model sim_model;
 typedef struct sim_state sim_state;
@@ -164,17 +176,20 @@ int sim_state_create(const sim_model *m, sim_state **out, char *err, size_t errl
 /* Free a state and its ODE world (NULL is fine). */
 void sim_state_free(sim_state *s);
 
-/* Advance one time step: muscles -> drag -> integrate -> check. Returns SIM_OK, or
- * SIM_EUNSTABLE with "sim: t = T s: ..." in err (the state must then be discarded). */
+/* Advance one time step: muscles -> drag -> integrate -> check. Returns WC_OK, or
+ * WC_EUNSTABLE with "sim: t = T s: ..." in err (the state must then be discarded). */
 int sim_step(const sim_model *m, sim_state *s, char *err, size_t errlen);
 
 /* Simulated time, s, and steps taken. */
 double sim_state_time(const sim_state *s);
 long sim_state_steps(const sim_state *s);
-/* Skeleton of the body resampled to npts (>= 2) points uniform in arclength along the chain of
- * segments, head first, lab frame um. */
+/* Skeleton of the body: npts (>= 2) points uniform in arclength along its smooth centreline
+ * (sim_centreline.c: the tangent angle a cubic spline through the segment directions, length
+ * exactly L, centroid the chain's), head first, lab frame um. */
 void sim_state_skeleton(const sim_model *m, const sim_state *s, int npts, double *x_um,
                         double *y_um);
+/* The chain itself: its N + 1 vertices (head tip, the N - 1 joints, tail tip), lab frame um. */
+void sim_state_chain(const sim_model *m, const sim_state *s, double *x_um, double *y_um);
 /* Joint angles theta_j = phi_{j+1} - phi_j (rad, N - 1 of them) and the commanded ones. */
 void sim_state_joint_angles(const sim_model *m, const sim_state *s, double *theta,
                             double *theta_cmd);
@@ -204,7 +219,7 @@ typedef struct sim_recording {
     double sim_seconds;    /* simulated time reached, s */
 } sim_recording;
 
-/* Step the state for def->seconds, sampling a frame every 1/fps. On SIM_EUNSTABLE the frames up
+/* Step the state for def->seconds, sampling a frame every 1/fps. On WC_EUNSTABLE the frames up
  * to the failure are kept in out (nframes) but should not be written as a result. */
 int sim_run(const sim_model *m, sim_state *s, const sim_run_def *def, sim_recording *out,
             char *err, size_t errlen);
@@ -305,7 +320,7 @@ typedef struct sim_kymo_match {
     double head_tail_rms_L; /* RMS difference of the head-tail distances there, L */
 } sim_kymo_match;
 
-/* Correlate kymograms a and b (min_overlap_frac in (0, 1], e.g. 0.5). SIM_OK or SIM_EVALUE. */
+/* Correlate kymograms a and b (min_overlap_frac in (0, 1], e.g. 0.5). WC_OK or WC_EVALUE. */
 int sim_kymogram_correlate(const sim_kymogram *a, const sim_kymogram *b, double min_overlap_frac,
                            sim_kymo_match *out, char *err, size_t errlen);
 

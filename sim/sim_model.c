@@ -6,7 +6,7 @@
  * power_force_N_m L). In these units the linear drag coefficients are c_t = 1 and c_n = K per
  * unit length, which keeps ODE's constraint matrix well scaled whatever the physical values. */
 #define _DEFAULT_SOURCE /* M_PI */
-#include "sim.h"
+#include "sim/sim.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sim_priv.h"
+#include "sim/sim_priv.h"
 
 sim_def sim_default_def(void) {
     sim_def d;
@@ -38,10 +38,10 @@ sim_def sim_default_def(void) {
     d.drag.power = rft_power_default_def();
     d.drag.power_phi = 1.0;
     d.drag.power_force_N_m = 1e-6;
-    d.drag.power_fps = 30.0;
     d.drag.power_min_speed_um_s = 1.0;
     d.drag.scheme = SIM_SCHEME_IMPLICIT;
-    d.drag.quadrature = SIM_QUAD_SMOOTH;
+    d.drag.quadrature = SIM_QUAD_REFERENCE;
+    d.drag.reference_points = 49;
     d.step.dt_s = 1.0 / 60.0;
     d.step.erp = 0.9;
     d.step.profile = 0;
@@ -54,21 +54,7 @@ sim_def sim_default_def(void) {
     return d;
 }
 
-static int fail(char *err, size_t errlen, int code, const char *place, const char *fmt, ...)
-    __attribute__((format(printf, 5, 6)));
-static int fail(char *err, size_t errlen, int code, const char *place, const char *fmt, ...) {
-    if (err && errlen) {
-        char what[256];
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(what, sizeof what, fmt, ap);
-        va_end(ap);
-        snprintf(err, errlen, "sim: %s: %s", place, what);
-    }
-    return code;
-}
-
-#define BAD(place, ...) return fail(err, errlen, SIM_EARG, place, __VA_ARGS__)
+#define BAD(place, ...) return wc_error(WC_EARG, err, errlen, "sim", place, __VA_ARGS__)
 #define IN(v, lo, hi) ((v) >= (lo) && (v) <= (hi))
 
 static int check_def(const sim_def *d, char *err, size_t errlen) {
@@ -85,8 +71,11 @@ static int check_def(const sim_def *d, char *err, size_t errlen) {
     if (g->law != SIM_DRAG_LINEAR && g->law != SIM_DRAG_POWER) BAD("drag.law", "unknown law %d", (int)g->law);
     if (g->scheme != SIM_SCHEME_IMPLICIT && g->scheme != SIM_SCHEME_EXPLICIT)
         BAD("drag.scheme", "unknown scheme %d", (int)g->scheme);
-    if (g->quadrature != SIM_QUAD_SMOOTH && g->quadrature != SIM_QUAD_SEGMENT)
+    if (g->quadrature != SIM_QUAD_SMOOTH && g->quadrature != SIM_QUAD_SEGMENT &&
+        g->quadrature != SIM_QUAD_REFERENCE)
         BAD("drag.quadrature", "unknown quadrature %d", (int)g->quadrature);
+    if (!IN(g->reference_points, 3, 1001))
+        BAD("drag.reference_points", "%d is not in [3, 1001]", g->reference_points);
     if (g->law == SIM_DRAG_LINEAR) {
         if (!(g->alpha_t_Ns_m2 > 0 && g->alpha_t_Ns_m2 <= 1e6))
             BAD("drag.alpha_t_Ns_m2", "%g is not in (0, 1e6] N s/m^2", g->alpha_t_Ns_m2);
@@ -102,11 +91,9 @@ static int check_def(const sim_def *d, char *err, size_t errlen) {
         if (!(p->beta_n > 0 && p->beta_n < 1e6)) BAD("drag.beta_n", "%g is not in (0, 1e6)", p->beta_n);
         if (!(p->gamma_t > 0.05 && p->gamma_t <= 2)) BAD("drag.gamma_t", "%g is not in (0.05, 2]", p->gamma_t);
         if (!(p->gamma_n > 0.05 && p->gamma_n <= 2)) BAD("drag.gamma_n", "%g is not in (0.05, 2]", p->gamma_n);
-        if (!(p->vel_scale > 0 && p->vel_scale < 1e9)) BAD("drag.vel_scale", "%g is not in (0, 1e9)", p->vel_scale);
         if (!(g->power_phi > 0.05 && g->power_phi < 20)) BAD("drag.phi", "%g is not in (0.05, 20)", g->power_phi);
         if (!(g->power_force_N_m > 0 && g->power_force_N_m < 1e6))
             BAD("drag.power_force_N_m", "%g is not in (0, 1e6) N/m", g->power_force_N_m);
-        if (!(g->power_fps > 0 && g->power_fps <= 1e4)) BAD("drag.power_fps", "%g is not in (0, 1e4] 1/s", g->power_fps);
         if (!(g->power_min_speed_um_s > 0 && g->power_min_speed_um_s <= 1e3))
             BAD("drag.power_min_speed_um_s", "%g is not in (0, 1e3] um/s", g->power_min_speed_um_s);
         rft_power_def q = rft_power_apply_phi(*p, g->power_phi);
@@ -119,7 +106,7 @@ static int check_def(const sim_def *d, char *err, size_t errlen) {
     if (!(d->health.max_speed_L_s > 0)) BAD("health.max_speed_L_s", "%g is not > 0", d->health.max_speed_L_s);
     if (!isfinite(d->x0_um) || !isfinite(d->y0_um) || !isfinite(d->heading0_rad))
         BAD("initial", "position and heading must be finite");
-    return SIM_OK;
+    return WC_OK;
 }
 
 /* Taper of the worm: r(u) = r_max sqrt(1 - |2u - 1|^4), at least r_max / 10. */
@@ -129,6 +116,10 @@ static double radius_at(double u, double rmax) {
     return fmax(r, 0.1 * rmax);
 }
 
+void sim_body_radius_profile(const sim_body_def *b, int npts, double *r_um) {
+    for (int p = 0; p < npts; p++) r_um[p] = radius_at(npts > 1 ? (double)p / (npts - 1) : 0.5, b->radius_um);
+}
+
 int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out, char *err,
                      size_t errlen) {
     if (out) *out = NULL;
@@ -136,7 +127,7 @@ int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out
     int rc = check_def(def, err, errlen);
     if (rc) return rc;
     sim_model *m = calloc(1, sizeof *m);
-    if (!m) return fail(err, errlen, SIM_ENOMEM, "create", "out of memory");
+    if (!m) return wc_error(WC_ENOMEM, err, errlen, "sim", "create", "out of memory");
     m->def = *def;
     int n = def->body.segments;
     m->n = n;
@@ -150,7 +141,7 @@ int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out
     m->radius = malloc(sizeof(double) * (size_t)n);
     if (!m->s_joint || !m->m_phys || !m->I_phys || !m->I_ax || !m->radius) {
         sim_model_free(m);
-        return fail(err, errlen, SIM_ENOMEM, "create", "out of memory");
+        return wc_error(WC_ENOMEM, err, errlen, "sim", "create", "out of memory");
     }
     for (int j = 0; j < n - 1; j++) m->s_joint[j] = (j + 1) * m->l;
 
@@ -171,7 +162,7 @@ int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out
     } else {
         m->F_u = g->power_force_N_m * L;
         m->pw = rft_power_apply_phi(g->power, g->power_phi);
-        m->pw_uscale = g->power.vel_scale / g->power_fps;
+        m->pw_uscale = def->body.length_um; /* L/s -> um/s, the unit of Rabets' coefficients */
         m->pw_umin = g->power_min_speed_um_s * 1e-6 / L;
     }
     double M_u = m->F_u / L; /* kg: F_u s^2 / L with s = 1 */
@@ -200,15 +191,13 @@ int sim_model_create(const sim_def *def, const neuro_def *neuro, sim_model **out
     m->power_to_W = m->F_u * L;
 
     neuro_def nd = neuro ? *neuro : neuro_default_def();
-    char nerr[256] = "";
-    rc = neuro_model_create(&nd, n - 1, m->s_joint, &m->neuro, nerr, sizeof nerr);
+    rc = neuro_model_create(&nd, n - 1, m->s_joint, &m->neuro, err, errlen);
     if (rc) {
-        if (err && errlen) snprintf(err, errlen, "%s", nerr);
         sim_model_free(m);
-        return rc == NEURO_ENOMEM ? SIM_ENOMEM : SIM_EARG;
+        return rc; /* neuro's own status and message */
     }
     *out = m;
-    return SIM_OK;
+    return WC_OK;
 }
 
 void sim_model_free(sim_model *m) {

@@ -7,7 +7,7 @@
  * swimming 1.76 Hz and 1.54 L). In curvature amplitude x wavelength / (2 pi), the tangent-angle
  * amplitude, the gait changes far less (0.69 -> 0.86 rad): the amplitude rises mostly because
  * the wavelength shortens. */
-#include "sim.h"
+#include "sim/sim.h"
 
 static const sim_gait_point k_fangyen[] = {
     {1.0, 1.761, 1.516, 2.872},      {9.25, 1.597, 1.388, 3.126},    {121.6, 1.383, 1.328, 3.290},

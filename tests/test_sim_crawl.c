@@ -20,9 +20,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "io.h"
-#include "scene.h"
-#include "sim.h"
+#include "io/io.h"
+#include "scenes/scene.h"
+#include "sim/sim.h"
 #include "testutil.h"
 
 typedef struct {
@@ -38,25 +38,25 @@ static void run_scene(const char *name, const char *const *sets, int nsets, run_
     scene_default(&sc);
     int rc = scene_load(tu_scene(name), &sc, err, sizeof err);
     if (rc) print_message("%s\n", err);
-    assert_int_equal(rc, SCENE_OK);
+    assert_int_equal(rc, WC_OK);
     for (int i = 0; i < nsets; i++) {
         rc = scene_set(&sc, sets[i], err, sizeof err);
         if (rc) print_message("%s\n", err);
-        assert_int_equal(rc, SCENE_OK);
+        assert_int_equal(rc, WC_OK);
     }
     sim_model *m = NULL;
     rc = scene_build(&sc, &m, err, sizeof err);
     if (rc) print_message("%s\n", err);
-    assert_int_equal(rc, SCENE_OK);
+    assert_int_equal(rc, WC_OK);
     sim_state *s = NULL;
-    assert_int_equal(sim_state_create(m, &s, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_state_create(m, &s, err, sizeof err), WC_OK);
     sim_run_def rd = {sc.seconds, sc.fps, sc.npts};
     rc = sim_run(m, s, &rd, &o->r, err, sizeof err);
     if (rc) print_message("%s\n", err);
-    assert_int_equal(rc, SIM_OK);
+    assert_int_equal(rc, WC_OK);
     assert_int_equal(sim_kinematics_measure(o->r.t, o->r.x, o->r.y, o->r.nframes, o->r.npts, 0,
                                             NULL, &o->k, err, sizeof err),
-                     SIM_OK);
+                     WC_OK);
     o->ratio = sim_model_def(m)->drag.ratio;
     sim_state_free(s);
     sim_model_free(m);
@@ -104,10 +104,10 @@ static double cb4853_amplitude(double *f, double *lambda) {
     if (!p) return NAN;
     io_recording rec;
     char err[512];
-    assert_int_equal(io_read(p, NULL, &rec, err, sizeof err), IO_OK);
+    assert_int_equal(io_read(p, NULL, &rec, err, sizeof err), WC_OK);
     const io_worm *w = &rec.worms[0];
     sim_kinematics k;
-    assert_int_equal(sim_kinematics_measure(w->t, w->x, w->y, w->nframes, w->npts, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(w->t, w->x, w->y, w->nframes, w->npts, 0, NULL, &k, err, sizeof err), WC_OK);
     io_recording_free(&rec);
     *f = k.frequency_hz;
     *lambda = k.wavelength_body_lengths;

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sim.h"
+#include "sim/sim.h"
 #include "testutil.h"
 
 #define NP 49
@@ -67,7 +67,7 @@ static void t_travelling_wave(void **state) {
     int nf = make_wave(&w, &t, &x, &y);
     sim_kinematics k;
     char err[256];
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), WC_OK);
     print_message("f %.5f lambda %.5f psi0 %.5f U %.3f slip %.5f L %.2f heading %.3f\n", k.frequency_hz,
                   k.wavelength_body_lengths, k.amplitude, k.mean_speed_um_s, k.slip, k.length_um, k.heading_change_deg);
     assert_int_equal(k.frames_used, nf);
@@ -85,13 +85,13 @@ static void t_travelling_wave(void **state) {
     /* the same wave running tail -> head while the body moves tail first */
     wave_spec r = {0.8, 0.65, -0.45, -150.0, 0, 30, 12};
     nf = make_wave(&r, &t, &x, &y);
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), WC_OK);
     assert_int_equal(k.wave_direction, -1);
     assert_true(fabs(k.frequency_hz / 0.45 - 1) < 0.002);
     assert_true(fabs(k.mean_speed_um_s / r.U - 1) < 0.01);
     assert_true(k.slip > 0); /* moving against the wave: positive slip, as forward crawling */
     /* posture only: no speed */
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 1, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 1, NULL, &k, err, sizeof err), WC_OK);
     assert_true(isnan(k.mean_speed_um_s) && isnan(k.slip));
     assert_true(fabs(k.wavelength_body_lengths / 0.65 - 1) < 0.01);
     free(t); free(x); free(y);
@@ -112,7 +112,7 @@ static void t_swimming_wave_and_missing_frames(void **state) {
         }
     sim_kinematics k;
     char err[256];
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), WC_OK);
     print_message("swim: f %.4f lambda %.4f psi0 %.4f U %.2f (frames %d of %d)\n", k.frequency_hz,
                   k.wavelength_body_lengths, k.amplitude, k.mean_speed_um_s, k.frames_used, nf);
     assert_int_equal(k.frames_used, nf - missing);
@@ -130,7 +130,7 @@ static void t_heading_change(void **state) {
     int nf = make_wave(&w, &t, &x, &y);
     sim_kinematics k;
     char err[256];
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), WC_OK);
     /* heading averaged over the first and the last period (T = 2 s of 16 s) of a linear turn */
     double T = 1 / w.f, want = w.turn_deg * (1 - T / w.seconds);
     print_message("heading change %.3f deg (expected %.3f)\n", k.heading_change_deg, want);
@@ -139,7 +139,7 @@ static void t_heading_change(void **state) {
     free(t); free(x); free(y);
     w.turn_deg = -60;
     nf = make_wave(&w, &t, &x, &y);
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 0, NULL, &k, err, sizeof err), WC_OK);
     assert_true(fabs(k.heading_change_deg + want) < 1.5);
     free(t); free(x); free(y);
 }
@@ -175,7 +175,7 @@ static void t_curled_body_head_meets_tail(void **state) {
     }
     sim_kinematics k;
     char err[256];
-    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 1, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t, x, y, nf, NP, 1, NULL, &k, err, sizeof err), WC_OK);
     double R = 1.0 / kap, want = 2 * R * sin(0.5 * kap);
     print_message("head-tail %.5f L (expected %.5f)\n", k.min_head_tail_distance_body_lengths, want);
     assert_true(fabs(k.min_head_tail_distance_body_lengths / want - 1) < 0.02);
@@ -192,7 +192,7 @@ static void t_kymogram_and_correlation(void **state) {
     int nf = make_wave(&w, &t, &x, &y);
     sim_kymogram a, b;
     char err[256];
-    assert_int_equal(sim_kymogram_compute(t, x, y, nf, NP, NULL, &a, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kymogram_compute(t, x, y, nf, NP, NULL, &a, err, sizeof err), WC_OK);
     assert_int_equal(a.nframes, nf);
     assert_int_equal(a.nbody, 47);
     /* the curvature where the analytic form says (s = 24/48 = 0.5, at t = 2 s) */
@@ -206,9 +206,9 @@ static void t_kymogram_and_correlation(void **state) {
     double *tb = malloc(sizeof(double) * nb);
     for (int f = 0; f < nb; f++) tb[f] = t[f + off] - t[off];
     assert_int_equal(sim_kymogram_compute(tb, x + (size_t)off * NP, y + (size_t)off * NP, nb, NP, NULL, &b, err,
-                                          sizeof err), SIM_OK);
+                                          sizeof err), WC_OK);
     sim_kymo_match m;
-    assert_int_equal(sim_kymogram_correlate(&a, &b, 0.5, &m, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kymogram_correlate(&a, &b, 0.5, &m, err, sizeof err), WC_OK);
     print_message("shifted copy: r %.6f at lag %.4f s (expected -1 s), overlap %.2f s\n", m.correlation, m.lag_s,
                   m.overlap_s);
     assert_true(m.correlation > 0.999999);
@@ -218,11 +218,11 @@ static void t_kymogram_and_correlation(void **state) {
     /* the mirror image: y -> -y flips every curvature */
     double *ym = malloc(sizeof(double) * nf * NP);
     for (int i = 0; i < nf * NP; i++) ym[i] = -y[i];
-    assert_int_equal(sim_kymogram_compute(t, x, ym, nf, NP, NULL, &b, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kymogram_compute(t, x, ym, nf, NP, NULL, &b, err, sizeof err), WC_OK);
     for (int i = 0; i < a.nframes * a.nbody; i++) assert_true(fabs(a.kappa[i] + b.kappa[i]) < 1e-9);
     /* it still correlates positively at a half-period lag (a travelling wave shifted by T/2 is its
      * mirror image), and at zero lag it is exactly -1 */
-    assert_int_equal(sim_kymogram_correlate(&a, &b, 0.5, &m, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kymogram_correlate(&a, &b, 0.5, &m, err, sizeof err), WC_OK);
     print_message("mirror: best r %.4f at lag %.4f s (half a period: %.4f s)\n", m.correlation, m.lag_s, 0.5 / w.f);
     assert_true(fabs(fabs(remainder(m.lag_s, 1.0 / w.f)) - 0.5 / w.f) < 1.0 / 30 + 1e-9);
     sim_kymogram_free(&b);
@@ -241,7 +241,7 @@ static void t_kymogram_and_correlation(void **state) {
         qv[f] = q;
         arc_skeleton(2 * M_PI * q, x2 + f * NP, y2 + f * NP);
     }
-    assert_int_equal(sim_kymogram_compute(t2, x2, y2, n2, NP, NULL, &a, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kymogram_compute(t2, x2, y2, n2, NP, NULL, &a, err, sizeof err), WC_OK);
     double close_first = NAN, close_last = NAN;
     for (int f = 0; f < n2; f++) {
         /* the nearest tail-region point is the tail tip while the circle is less than closed */
@@ -253,7 +253,7 @@ static void t_kymogram_and_correlation(void **state) {
         }
     }
     sim_kinematics k;
-    assert_int_equal(sim_kinematics_measure(t2, x2, y2, n2, NP, 1, NULL, &k, err, sizeof err), SIM_OK);
+    assert_int_equal(sim_kinematics_measure(t2, x2, y2, n2, NP, 1, NULL, &k, err, sizeof err), WC_OK);
     print_message("closing circle: min head-tail %.4f L, within 0.05 L for %.3f s (frames %.3f..%.3f s)\n",
                   k.min_head_tail_distance_body_lengths, k.head_tail_contact_s, close_first, close_last);
     assert_true(k.min_head_tail_distance_body_lengths < 0.01);
@@ -261,7 +261,7 @@ static void t_kymogram_and_correlation(void **state) {
     assert_true(k.head_tail_contact_s > 0.3 && k.head_tail_contact_s < 3.0);
     sim_kymogram_free(&a);
     /* bad input */
-    assert_int_equal(sim_kymogram_compute(t2, x2, y2, 1, NP, NULL, &a, err, sizeof err), SIM_EVALUE);
+    assert_int_equal(sim_kymogram_compute(t2, x2, y2, 1, NP, NULL, &a, err, sizeof err), WC_EVALUE);
 }
 
 static void t_bad_input(void **state) {
@@ -269,7 +269,7 @@ static void t_bad_input(void **state) {
     double t[3] = {0, 1, 2}, x[9] = {0}, y[9] = {0};
     sim_kinematics k;
     char err[256];
-    assert_int_equal(sim_kinematics_measure(t, x, y, 3, 3, 0, NULL, &k, err, sizeof err), SIM_EVALUE);
+    assert_int_equal(sim_kinematics_measure(t, x, y, 3, 3, 0, NULL, &k, err, sizeof err), WC_EVALUE);
     assert_non_null(strstr(err, "frames"));
 }
 
