@@ -69,12 +69,15 @@ neuro_def neuro_default_def(void) {
     d.forward.amplitude_per_L = 8.3;
     d.forward.tail_ratio = 1.0;
     d.reversal = d.forward;
-    /* Omega turn: a 340 deg ventral bend over 0.3 L travelling back at 0.18 L/s, set off by a
-     * ventral head swing; the head reaches the tail region and stays there ~0.7 s (fitted: the
-     * recorded omega of kymograms/omega_turn.npy closes to 0.003 L and bends at most 26 /L over
-     * ~0.3 L). Delta: deeper, 420 deg (the head crosses the body). */
-    d.omega.angle_rad = 340.0 * M_PI / 180.0;
-    d.omega.width_L = 0.3;
+    /* Omega turn: a 360 deg ventral bend over 0.7 L travelling back at 0.18 L/s, set off by a
+     * ventral head swing: the body curls into an Omega and, with self-contact on, the head slides
+     * along the ventral side to the tail region (0.04 L, held 0.8 s at 25 segments) instead of
+     * passing through the body; a bend over 0.3 L (the first choice, fitted without contact)
+     * brings the head onto the mid-body, where contact stops it 0.27 L from the tail. The recorded
+     * omega of kymograms/omega_turn.npy closes to 0.003 L and bends at most 26 /L. Delta: deeper,
+     * 420 deg. */
+    d.omega.angle_rad = 360.0 * M_PI / 180.0;
+    d.omega.width_L = 0.7;
     d.omega.speed_L_s = 0.18;
     d.omega.wave_scale = 0.3;
     d.delta = d.omega;
