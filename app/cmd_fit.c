@@ -8,7 +8,6 @@
 #include <strings.h>
 #include <unistd.h>
 
-
 #include <omp.h>
 
 #include "batch/batch.h"
@@ -45,6 +44,7 @@ static const cli_opt k_opts[] = {
     CLI_ROW_LAB_FRAME(F(r), "integrate it frame by frame in the lab frame\n"
                             "(default: body frame for posture-only input, else lab frame)"),
     CLI_ROW_BASIS(F(r), "eigenworm basis .mat for eigenworm input"),
+    CLI_ROWS_CALIB(F(r)),
     {"--shard", NULL, "K/N", CLI_CALL, F(shard), .fn = batch_shard_opt,
      .help = "fit only files i (0-based, in input order) with i mod N ==\n"
              "K mod N (K in 0..N: 0- and 1-based numbering both work); the\n"
@@ -73,8 +73,10 @@ static const cli_cmd k_cmd = {
     "Fit the drag ratio K of linear resistive force theory to each recording (each worm of\n"
     "each file), files in parallel. An INPUT is a file (always used: a file that is not a\n"
     "recording gets an error row), a directory (searched recursively, in name order, for\n"
-    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries and other files are\n"
-    "skipped) or a quoted glob pattern such as 'data/*.wcon' (expanded in name order).\n"
+    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries, other files and the\n"
+    "files wormcrawl writes itself (run's path.csv and summary.json, the CSV tables of fit,\n"
+    "predict and sweep) are skipped, with a count on stderr) or a quoted glob pattern such as\n"
+    "'data/*.wcon' (expanded in name order).\n"
     "TABLE.csv gets one row per recording and worm, in input order, with columns\n"
     "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n"
     "(diverged: 1 when no slip fits best; error: empty, or why that file failed), plus\n"
@@ -200,9 +202,7 @@ int cmd_fit(int argc, char **argv) {
         return cli_usage_error(CMD, !fo.out ? "-o: the output table is required" : "--resume needs a table file, not '-'");
     }
     predict_fit_def d = predict_fit_default_def();
-    d.read.worm = fo.r.worm;
-    d.read.max_frames = fo.r.max_frames;
-    d.read.eigen_basis = fo.r.basis;
+    d.read = cli_read_def(&fo.r);
     d.max_gap_s = fo.r.max_gap_s;
     d.method = (rft_fit_method)fo.r.method;
     d.body_frame = fo.r.body_frame;
@@ -215,6 +215,9 @@ int cmd_fit(int argc, char **argv) {
         fprintf(stderr, "wormcrawl fit: out of memory\n");
         return CLI_EXIT_RUNTIME;
     }
+    if (files.skipped)
+        fprintf(stderr, "wormcrawl fit: skipped %d file%s wormcrawl wrote itself (e.g. %s)\n", files.skipped,
+                files.skipped == 1 ? "" : "s", files.skipped_first);
     if (files.n == 0) {
         fprintf(stderr, "wormcrawl fit: no recordings found in the inputs\n");
         batch_paths_free(&files);
