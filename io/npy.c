@@ -153,6 +153,56 @@ static double load_elem(const unsigned char *b, int size, int big) {
 #error "npy.c assumes a little-endian host"
 #endif
 
+/* The .npy preamble and header: magic, version, header length, then the dict: a 2-D float64 or
+ * float32 array (size 8 or 4 bytes, big = big-endian). *data_off is where the data start. */
+static int read_npy_header(FILE *f, const char *path, npy_header *h, int *size, int *big, size_t *data_off, char *err,
+                           size_t errlen) {
+    unsigned char pre[12];
+    size_t got = fread(pre, 1, 10, f);
+    if (got < 8 || memcmp(pre, "\x93NUMPY", 6) != 0)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: magic: not a NumPy .npy file", path);
+    int major = pre[6];
+    size_t hlen, pre_len;
+    if (major == 1) {
+        if (got < 10) return wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated", path);
+        hlen = (size_t)pre[8] | ((size_t)pre[9] << 8);
+        pre_len = 10;
+    } else if (major == 2 || major == 3) {
+        if (got < 10 || fread(pre + 10, 1, 2, f) != 2)
+            return wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated", path);
+        hlen = (size_t)pre[8] | ((size_t)pre[9] << 8) | ((size_t)pre[10] << 16) | ((size_t)pre[11] << 24);
+        pre_len = 12;
+    } else {
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: version: unsupported .npy version %d.%d", path, pre[6], pre[7]);
+    }
+    if (hlen == 0 || hlen > (1u << 20))
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: header: implausible header length %zu", path, hlen);
+    unsigned char *hdr = malloc(hlen);
+    if (!hdr) return wc_fail(WC_ENOMEM, err, errlen, "%s: header: out of memory", path);
+    size_t nread = fread(hdr, 1, hlen, f);
+    char msg[160];
+    int bad = nread != hlen;
+    if (!bad && parse_header((const char *)hdr, (const char *)hdr + hlen, h, msg, sizeof msg) != 0) bad = 2;
+    free(hdr);
+    if (bad == 1)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated (%zu header bytes announced)", path, hlen);
+    if (bad == 2) return wc_fail(WC_EFORMAT, err, errlen, "%s: %s", path, msg);
+    *size = 0;
+    *big = 0;
+    if (strcmp(h->descr, "<f8") == 0) *size = 8;
+    else if (strcmp(h->descr, ">f8") == 0) { *size = 8; *big = 1; }
+    else if (strcmp(h->descr, "<f4") == 0) *size = 4;
+    else if (strcmp(h->descr, ">f4") == 0) { *size = 4; *big = 1; }
+    else
+        return wc_fail(WC_EFORMAT, err, errlen,
+                       "%s: header: descr: '%s' is not supported (need float64 '<f8' or float32 '<f4')", path, h->descr);
+    if (h->ndim != 2)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: header: shape: expected 2-D (frames, joint angles), found %d-D",
+                       path, h->ndim);
+    *data_off = pre_len + hlen;
+    return WC_OK;
+}
+
 int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording *rec, char *err,
                          size_t errlen) {
     if (!path || !rec) return wc_fail(WC_EARG, err, errlen, "io_read_npy_kymogram: no file given");
@@ -163,62 +213,13 @@ int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording 
     FILE *f = fopen(path, "rb");
     if (!f) return wc_fail(WC_EOPEN, err, errlen, "%s: cannot open: %s", path, strerror(errno));
     int rc = WC_OK;
-    unsigned char *hdr = NULL, *data = NULL;
+    unsigned char *data = NULL;
     double *th = NULL;
-    unsigned char pre[12];
-    size_t got = fread(pre, 1, 10, f);
-    if (got < 8 || memcmp(pre, "\x93NUMPY", 6) != 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: magic: not a NumPy .npy file", path);
-        goto done;
-    }
-    int major = pre[6];
-    size_t hlen, pre_len;
-    if (major == 1) {
-        if (got < 10) { rc = wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated", path); goto done; }
-        hlen = (size_t)pre[8] | ((size_t)pre[9] << 8);
-        pre_len = 10;
-    } else if (major == 2 || major == 3) {
-        if (got < 10 || fread(pre + 10, 1, 2, f) != 2) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated", path);
-            goto done;
-        }
-        hlen = (size_t)pre[8] | ((size_t)pre[9] << 8) | ((size_t)pre[10] << 16) | ((size_t)pre[11] << 24);
-        pre_len = 12;
-    } else {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: version: unsupported .npy version %d.%d", path, pre[6], pre[7]);
-        goto done;
-    }
-    if (hlen == 0 || hlen > (1u << 20)) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: header: implausible header length %zu", path, hlen);
-        goto done;
-    }
-    hdr = malloc(hlen);
-    if (!hdr) { rc = wc_fail(WC_ENOMEM, err, errlen, "%s: header: out of memory", path); goto done; }
-    if (fread(hdr, 1, hlen, f) != hlen) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: header: truncated (%zu header bytes announced)", path, hlen);
-        goto done;
-    }
     npy_header h;
-    char msg[160];
-    if (parse_header((const char *)hdr, (const char *)hdr + hlen, &h, msg, sizeof msg) != 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s", path, msg);
-        goto done;
-    }
     int size = 0, big = 0;
-    if (strcmp(h.descr, "<f8") == 0) size = 8;
-    else if (strcmp(h.descr, ">f8") == 0) { size = 8; big = 1; }
-    else if (strcmp(h.descr, "<f4") == 0) size = 4;
-    else if (strcmp(h.descr, ">f4") == 0) { size = 4; big = 1; }
-    else {
-        rc = wc_fail(WC_EFORMAT, err, errlen,
-                     "%s: header: descr: '%s' is not supported (need float64 '<f8' or float32 '<f4')", path, h.descr);
-        goto done;
-    }
-    if (h.ndim != 2) {
-        rc = wc_fail(WC_EFORMAT, err, errlen,
-                     "%s: header: shape: expected 2-D (frames, joint angles), found %d-D", path, h.ndim);
-        goto done;
-    }
+    size_t data_off = 0;
+    rc = read_npy_header(f, path, &h, &size, &big, &data_off, err, errlen);
+    if (rc != WC_OK) goto done;
     long long nfr = h.shape[0], nj = h.shape[1];
     if (nfr == 0) { rc = wc_fail(WC_EVALUE, err, errlen, "%s: header: shape: no frames (0 x %lld)", path, nj); goto done; }
     if (nj == 0) {
@@ -235,7 +236,7 @@ int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording 
     size_t rd = fread(data, 1, nbytes, f);
     if (rd != nbytes) {
         rc = wc_fail(WC_EFORMAT, err, errlen, "%s: data: truncated: %zu of %zu bytes after the %zu-byte header",
-                     path, rd, nbytes, pre_len + hlen);
+                     path, rd, nbytes, data_off);
         goto done;
     }
     if (fgetc(f) != EOF) {
@@ -301,7 +302,6 @@ int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording 
     rc = WC_OK;
 done:
     fclose(f);
-    free(hdr);
     free(data);
     free(th);
     if (rc != WC_OK) io_recording_free(rec);

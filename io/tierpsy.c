@@ -270,6 +270,423 @@ static int is_microns(const char *u) {
            strcmp(u, "um") == 0;
 }
 
+/* ---- the read, stage by stage ------------------------------------------------------------------ */
+
+/* Everything one read holds; every stage returns WC_OK or the error it wrote, and tread_free
+ * releases whatever was opened or allocated by then. */
+typedef struct tread {
+    tctx c;
+    const io_read_def *def;
+    int featuresN;         /* /coordinates/skeletons (um) rather than /skeleton (pixels) */
+    const char *skpath;
+    hid_t td, tdtype, tdspace, sk, skspace, memspace;
+    int nr;                                         /* table rows */
+    double *wi, *tsr, *fno, *sid, *hs, *good;       /* table columns */
+    int have_ts, have_fn, have_sid, have_hs, have_good;
+    long long *uniq;                                /* the worms read, increasing */
+    int nu;
+    trow *rows;                                     /* the chosen worms' rows */
+    long long *skidx;                               /* per frame of a worm: skeleton row, -1 = none */
+    double fps, mpp, is_wt2, xy_factor;
+    int have_tu, have_mpp, t_cal, xy_cal;
+    char time_units[32], xy_units[32], ventral[32];
+    hsize_t dims[3];                                /* skeletons, points, 2 */
+    int npts;
+    long long nsk;
+    double *blk, *blk_all;                          /* skeletons read: one worm's range, or all */
+} tread;
+
+static void tread_free(tread *t) {
+    free(t->wi);
+    free(t->tsr);
+    free(t->fno);
+    free(t->sid);
+    free(t->hs);
+    free(t->good);
+    free(t->uniq);
+    free(t->rows);
+    free(t->skidx);
+    free(t->blk);
+    free(t->blk_all);
+    if (t->memspace >= 0) H5Sclose(t->memspace);
+    if (t->skspace >= 0) H5Sclose(t->skspace);
+    if (t->sk >= 0) H5Dclose(t->sk);
+    if (t->tdspace >= 0) H5Sclose(t->tdspace);
+    if (t->tdtype >= 0) H5Tclose(t->tdtype);
+    if (t->td >= 0) H5Dclose(t->td);
+    if (t->c.fid >= 0) H5Fclose(t->c.fid);
+}
+
+/* Open: an HDF5 file with a skeleton array and the /trajectories_data table (1-D, compound). */
+static int open_file(tread *t) {
+    const char *path = t->c.path;
+    char *err = t->c.err;
+    size_t errlen = t->c.errlen;
+    if (H5Fis_hdf5(path) <= 0) return wc_fail(WC_EFORMAT, err, errlen, "%s: file: not an HDF5 file", path);
+    t->c.fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (t->c.fid < 0)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: file: cannot be opened as HDF5 (corrupt or truncated)", path);
+    hid_t fid = t->c.fid;
+    if (H5Lexists(fid, "/coordinates", H5P_DEFAULT) > 0 && H5Lexists(fid, "/coordinates/skeletons", H5P_DEFAULT) > 0) {
+        t->featuresN = 1;
+        t->skpath = "/coordinates/skeletons";
+    } else if (H5Lexists(fid, "/skeleton", H5P_DEFAULT) > 0) {
+        t->skpath = "/skeleton";
+    } else {
+        return wc_fail(WC_ENOTFORMAT, err, errlen,
+                       "%s: /coordinates/skeletons: missing, and no /skeleton either (not a Tierpsy featuresN or "
+                       "skeletons file)", path);
+    }
+    if (H5Lexists(fid, TD, H5P_DEFAULT) <= 0) return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": missing", path);
+    t->td = H5Dopen2(fid, TD, H5P_DEFAULT);
+    if (t->td < 0) return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": not a dataset (or unreadable)", path);
+    t->tdtype = H5Dget_type(t->td);
+    t->tdspace = H5Dget_space(t->td);
+    if (H5Tget_class(t->tdtype) != H5T_COMPOUND)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": expected a table (compound dataset)", path);
+    if (H5Sget_simple_extent_ndims(t->tdspace) != 1)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": expected a 1-D table, found %d dimensions", path,
+                       H5Sget_simple_extent_ndims(t->tdspace));
+    hsize_t nr_h = 0;
+    H5Sget_simple_extent_dims(t->tdspace, &nr_h, NULL);
+    if (nr_h == 0) return wc_fail(WC_EVALUE, err, errlen, "%s: " TD ": no rows", path);
+    if (nr_h > (hsize_t)INT32_MAX) return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": too many rows", path);
+    int rc = check_extent(&t->c, t->td, TD, nr_h, H5Tget_size(t->tdtype));
+    t->nr = (int)nr_h;
+    return rc;
+}
+
+/* The table's columns: worm index, timestamp_raw / frame_number, skeleton_id and the flags. */
+static int read_table(tread *t) {
+    const char *path = t->c.path;
+    size_t nr = (size_t)t->nr;
+    t->wi = malloc(nr * sizeof *t->wi);
+    t->tsr = malloc(nr * sizeof *t->tsr);
+    t->fno = malloc(nr * sizeof *t->fno);
+    t->sid = malloc(nr * sizeof *t->sid);
+    t->hs = malloc(nr * sizeof *t->hs);
+    t->good = malloc(nr * sizeof *t->good);
+    t->uniq = malloc(nr * sizeof *t->uniq);
+    t->rows = malloc(nr * sizeof *t->rows);
+    t->skidx = malloc(nr * sizeof *t->skidx);
+    if (!t->wi || !t->tsr || !t->fno || !t->sid || !t->hs || !t->good || !t->uniq || !t->rows || !t->skidx)
+        return wc_fail(WC_ENOMEM, t->c.err, t->c.errlen, "%s: " TD ": out of memory", path);
+    int r = read_field(&t->c, t->td, t->tdtype, "worm_index_joined", t->wi);
+    if (r < 0) return r;
+    if (r == 0) return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: " TD ".worm_index_joined: missing", path);
+    if ((t->have_ts = read_field(&t->c, t->td, t->tdtype, "timestamp_raw", t->tsr)) < 0) return t->have_ts;
+    if ((t->have_fn = read_field(&t->c, t->td, t->tdtype, "frame_number", t->fno)) < 0) return t->have_fn;
+    if ((t->have_sid = read_field(&t->c, t->td, t->tdtype, "skeleton_id", t->sid)) < 0) return t->have_sid;
+    if ((t->have_hs = read_field(&t->c, t->td, t->tdtype, "has_skeleton", t->hs)) < 0) return t->have_hs;
+    if ((t->have_good = read_field(&t->c, t->td, t->tdtype, "is_good_skel", t->good)) < 0) return t->have_good;
+    if (!t->have_ts && !t->have_fn)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: " TD ": no timestamp_raw or frame_number field", path);
+    if (t->featuresN && !t->have_sid)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: " TD ".skeleton_id: missing", path);
+    return WC_OK;
+}
+
+/* The worms: every worm index of the table (increasing), or the one io_read_def.worm names. */
+static int choose_worms(tread *t) {
+    const char *path = t->c.path;
+    int nu = 0;
+    for (int i = 0; i < t->nr; i++) {
+        double w = t->wi[i];
+        if (!isfinite(w) || w != floor(w))
+            return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: " TD ".worm_index_joined: row %d: %g is not a worm index",
+                           path, i, w);
+        if (w >= 0) t->uniq[nu++] = (long long)w;
+    }
+    qsort(t->uniq, (size_t)nu, sizeof *t->uniq, cmp_ll);
+    int k = 0;
+    for (int i = 0; i < nu; i++)
+        if (k == 0 || t->uniq[i] != t->uniq[k - 1]) t->uniq[k++] = t->uniq[i];
+    t->nu = nu = k;
+    if (nu == 0)
+        return wc_fail(WC_EVALUE, t->c.err, t->c.errlen, "%s: " TD ".worm_index_joined: no valid worm (all rows are -1)",
+                       path);
+    const io_read_def *def = t->def;
+    if (!def || !def->worm) return WC_OK;
+    char list[256];
+    size_t o = 0;
+    list[0] = 0;
+    for (int i = 0; i < nu && o < sizeof list - 24; i++)
+        o += (size_t)snprintf(list + o, sizeof list - o, "%s%lld", i ? ", " : "", t->uniq[i]);
+    if (o >= sizeof list - 24) snprintf(list + o, sizeof list - o, ", ...");
+    char *end;
+    errno = 0;
+    long long want = strtoll(def->worm, &end, 10);
+    int found = 0;
+    if (!*def->worm || *end || errno) found = -1;
+    for (int i = 0; i < nu && found == 0; i++) found = t->uniq[i] == want;
+    if (found != 1)
+        return wc_fail(WC_EARG, t->c.err, t->c.errlen, "%s: " TD ".worm_index_joined: no worm '%s' (worms: %s)", path,
+                       def->worm, list);
+    t->uniq[0] = want;
+    t->nu = 1;
+    return WC_OK;
+}
+
+/* Units: fps (else expected_fps), microns_per_pixel, time_units, xy_units, ventral_side, is_WT2, and
+ * Tierpsy's own rules for what counts as calibrated. */
+static int read_units(tread *t) {
+    tctx *c = &t->c;
+    double v;
+    t->fps = 1.0;
+    t->mpp = t->is_wt2 = NAN;
+    t->have_tu = attr_str(c, "time_units", t->time_units, sizeof t->time_units);
+    int have_xu = attr_str(c, "xy_units", t->xy_units, sizeof t->xy_units);
+    attr_str(c, "ventral_side", t->ventral, sizeof t->ventral);
+    const char *fps_name = "fps", *fps_obj = TD, *mpp_obj = TD;
+    int have_fps = attr_num(c, "fps", &v, &fps_obj);
+    if (have_fps < 0) return have_fps;
+    if (!have_fps) { /* Tierpsy: fps falls back to expected_fps */
+        fps_name = "expected_fps";
+        if ((have_fps = attr_num(c, "expected_fps", &v, &fps_obj)) < 0) return have_fps;
+    }
+    if (have_fps) {
+        if (!isfinite(v) || v <= 0)
+            return wc_fail(WC_EVALUE, c->err, c->errlen, "%s: %s@%s: %g is not a valid frame rate", c->path, fps_obj,
+                           fps_name, v);
+        t->fps = v;
+    }
+    t->have_mpp = attr_num(c, "microns_per_pixel", &v, &mpp_obj);
+    if (t->have_mpp < 0) return t->have_mpp;
+    if (t->have_mpp) {
+        if (!isfinite(v) || v <= 0)
+            return wc_fail(WC_EVALUE, c->err, c->errlen, "%s: %s@microns_per_pixel: %g is not a valid scale", c->path,
+                           mpp_obj, v);
+        t->mpp = v;
+    }
+    tctx cq = *c; /* is_WT2 is informational only: no error if it is not a number */
+    cq.err = NULL;
+    cq.errlen = 0;
+    if (attr_num(&cq, "is_WT2", &v, NULL) == 1) t->is_wt2 = v;
+    /* Tierpsy's defaults: fps = 1 means frames unless time_units says otherwise */
+    t->t_cal = have_fps && (t->have_tu ? strcmp(t->time_units, "frames") != 0 : t->fps != 1.0);
+    if (!t->t_cal) t->fps = 1.0;
+    /* Tierpsy's read rule: xy_units if given, else micrometres unless microns_per_pixel is 1 */
+    t->xy_cal = have_xu ? is_microns(t->xy_units) : (t->have_mpp && t->mpp != 1.0);
+    t->xy_factor = 1.0;
+    if (!t->featuresN && t->xy_cal) {
+        if (!t->have_mpp)
+            return wc_fail(WC_EFORMAT, c->err, c->errlen, "%s: " TD "@microns_per_pixel: missing (xy_units is '%s')",
+                           c->path, t->xy_units);
+        t->xy_factor = t->mpp;
+    }
+    return WC_OK;
+}
+
+/* The skeleton array: (skeletons, points, 2) of a standard number type, within the stored bytes. */
+static int open_skeletons(tread *t) {
+    const char *path = t->c.path, *skpath = t->skpath;
+    char *err = t->c.err;
+    size_t errlen = t->c.errlen;
+    t->sk = H5Dopen2(t->c.fid, skpath, H5P_DEFAULT);
+    if (t->sk < 0) return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: not a dataset (or unreadable)", path, skpath);
+    t->skspace = H5Dget_space(t->sk);
+    hid_t sktype = H5Dget_type(t->sk);
+    H5T_class_t skcls = H5Tget_class(sktype);
+    int skstd = std_number_type(sktype);
+    size_t es = H5Tget_size(sktype);
+    H5Tclose(sktype);
+    int rank = H5Sget_simple_extent_ndims(t->skspace);
+    if (rank != 3)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: expected 3 dimensions (skeletons, points, 2), found %d", path,
+                       skpath, rank);
+    hsize_t *dims = t->dims;
+    H5Sget_simple_extent_dims(t->skspace, dims, NULL);
+    if (dims[2] != 2)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: last dimension is %llu, expected 2 (x, y)", path, skpath,
+                       (unsigned long long)dims[2]);
+    if (skcls != H5T_FLOAT && skcls != H5T_INTEGER)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: expected numbers, found %s", path, skpath,
+                       skcls == H5T_STRING ? "strings" : "a non-numeric type");
+    if (!skstd)
+        return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: not a standard number type (damaged type description)", path,
+                       skpath);
+    int rc = check_extent(&t->c, t->sk, skpath, dims[0] * dims[1] * dims[2], es);
+    if (rc != WC_OK) return rc;
+    if (dims[1] < 2)
+        return wc_fail(WC_EVALUE, err, errlen, "%s: %s: %llu points per skeleton: a skeleton needs at least 2", path,
+                       skpath, (unsigned long long)dims[1]);
+    if (dims[1] > 100000) return wc_fail(WC_EFORMAT, err, errlen, "%s: %s: too large", path, skpath);
+    t->npts = (int)dims[1];
+    t->nsk = (long long)dims[0];
+    return WC_OK;
+}
+
+/* Several worms: the skeleton array read once (the worms' skeletons interleave in
+ * *_skeletons.hdf5, where a per-worm range would re-read most of it for every worm). */
+static int read_all_skeletons(tread *t) {
+    const char *path = t->c.path;
+    if ((hsize_t)t->nsk * t->dims[1] * 2 > ((hsize_t)1 << 31))
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: %s: too many skeletons to read at once (choose a worm)",
+                       path, t->skpath);
+    t->blk_all = malloc((size_t)t->nsk * (size_t)t->npts * 2 * sizeof *t->blk_all);
+    if (!t->blk_all) return wc_fail(WC_ENOMEM, t->c.err, t->c.errlen, "%s: %s: out of memory", path, t->skpath);
+    if (H5Dread(t->sk, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t->blk_all) < 0)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: %s: cannot be read (corrupt or truncated file)", path,
+                       t->skpath);
+    return WC_OK;
+}
+
+/* A worm's rows (wr[nw]) in time order: timestamp_raw, or frame_number where it has NaN; equal
+ * times keep the first row, as Tierpsy does. Returns the frames kept (<= max_frames) or < 0. */
+static int order_rows(tread *t, long long wid, trow *wr, int nw) {
+    int use_ts = t->have_ts;
+    for (int i = 0; i < nw && use_ts; i++)
+        if (!isfinite(t->tsr[wr[i].row])) use_ts = 0;
+    if (!use_ts && !t->have_fn)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen,
+                       "%s: " TD ".timestamp_raw: worm %lld: not finite, and no frame_number field", t->c.path, wid);
+    for (int i = 0; i < nw; i++) {
+        double ts = use_ts ? t->tsr[wr[i].row] : t->fno[wr[i].row];
+        if (!isfinite(ts))
+            return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: " TD ".frame_number: row %d: not a finite number",
+                           t->c.path, wr[i].row);
+        wr[i].ts = ts;
+    }
+    qsort(wr, (size_t)nw, sizeof *wr, cmp_trow);
+    int k = 0;
+    for (int i = 0; i < nw; i++)
+        if (k == 0 || wr[i].ts != wr[k - 1].ts) wr[k++] = wr[i]; /* duplicates: the first row */
+    if (t->def && t->def->max_frames > 0 && t->def->max_frames < k) k = t->def->max_frames;
+    if ((hsize_t)k * t->dims[1] > (hsize_t)INT32_MAX)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: %s: worm %lld: too large", t->c.path, t->skpath, wid);
+    return k;
+}
+
+/* The skeleton row of each of the worm's frames (-1 = none) into skidx, and their range [*lo, *hi]. */
+static int skeleton_rows(tread *t, const trow *wr, int nw, long long *lo, long long *hi) {
+    *lo = *hi = -1;
+    for (int i = 0; i < nw; i++) {
+        int row = wr[i].row;
+        double s = t->have_sid ? t->sid[row] : (double)row;
+        if (t->have_hs && t->hs[row] == 0) s = -1;
+        if (t->have_good && t->good[row] == 0) s = -1;
+        if (!isfinite(s) || s != floor(s) || s < -1 || s >= (double)t->nsk)
+            return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen,
+                           "%s: " TD ".skeleton_id: row %d: %g is outside %s (0..%lld, or -1)", t->c.path, row, s,
+                           t->skpath, t->nsk - 1);
+        long long si = (long long)s;
+        if (si >= 0) {
+            if (*lo < 0 || si < *lo) *lo = si;
+            if (si > *hi) *hi = si;
+        }
+        t->skidx[i] = si;
+    }
+    return WC_OK;
+}
+
+/* One worm's skeleton rows lo..hi read into t->blk (a hyperslab of the array). */
+static int read_range(tread *t, long long wid, long long lo, long long hi) {
+    const char *path = t->c.path;
+    hsize_t cnt = (hsize_t)(hi - lo + 1);
+    if (cnt * t->dims[1] * 2 > ((hsize_t)1 << 31))
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: %s: worm %lld spans too many skeletons", path, t->skpath,
+                       wid);
+    free(t->blk);
+    t->blk = malloc((size_t)cnt * (size_t)t->npts * 2 * sizeof *t->blk);
+    if (!t->blk) return wc_fail(WC_ENOMEM, t->c.err, t->c.errlen, "%s: %s: out of memory", path, t->skpath);
+    hsize_t start[3] = {(hsize_t)lo, 0, 0}, count[3] = {cnt, t->dims[1], 2};
+    if (t->memspace >= 0) H5Sclose(t->memspace);
+    t->memspace = -1;
+    if (H5Sselect_hyperslab(t->skspace, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
+        (t->memspace = H5Screate_simple(3, count, NULL)) < 0 ||
+        H5Dread(t->sk, H5T_NATIVE_DOUBLE, t->memspace, t->skspace, H5P_DEFAULT, t->blk) < 0)
+        return wc_fail(WC_EFORMAT, t->c.err, t->c.errlen, "%s: %s: cannot be read (corrupt or truncated file)", path,
+                       t->skpath);
+    return WC_OK;
+}
+
+/* Worm wid (its rows wr[nw]) into w. */
+static int read_worm(tread *t, long long wid, trow *wr, int nw, io_worm *w) {
+    nw = order_rows(t, wid, wr, nw);
+    if (nw < 0) return nw;
+    long long lo, hi;
+    int rc = skeleton_rows(t, wr, nw, &lo, &hi);
+    if (rc != WC_OK) return rc;
+    if (t->blk_all) lo = 0; /* index the whole array */
+    else if (lo >= 0 && (rc = read_range(t, wid, lo, hi)) != WC_OK) return rc;
+    if (io_worm_alloc(w, nw, t->npts) != WC_OK)
+        return wc_fail(WC_ENOMEM, t->c.err, t->c.errlen, "%s: out of memory", t->c.path);
+    snprintf(w->id, sizeof w->id, "%lld", wid);
+    int npts = t->npts;
+    for (int i = 0; i < nw; i++) {
+        long long si = t->skidx[i];
+        w->t[i] = wr[i].ts / t->fps;
+        double *x = w->x + (size_t)i * npts, *y = w->y + (size_t)i * npts;
+        if (si < 0) {
+            for (int p = 0; p < npts; p++) x[p] = y[p] = NAN;
+            continue;
+        }
+        const double *bb = (t->blk_all ? t->blk_all : t->blk) + (size_t)(si - lo) * npts * 2;
+        for (int p = 0; p < npts; p++) {
+            if (isinf(bb[2 * p]) || isinf(bb[2 * p + 1]))
+                return wc_fail(WC_EVALUE, t->c.err, t->c.errlen, "%s: %s: skeleton %lld, point %d: infinite coordinate",
+                               t->c.path, t->skpath, si, p);
+            x[p] = bb[2 * p] * t->xy_factor;
+            y[p] = bb[2 * p + 1] * t->xy_factor;
+        }
+    }
+    io_blank_partial_frames(w);
+    w->fps = t->fps;
+    snprintf(w->head, sizeof w->head, "L"); /* Tierpsy: head = first index */
+    if (strcmp(t->ventral, "clockwise") == 0) snprintf(w->ventral, sizeof w->ventral, "CW");
+    else if (strcmp(t->ventral, "anticlockwise") == 0 || strcmp(t->ventral, "counterclockwise") == 0)
+        snprintf(w->ventral, sizeof w->ventral, "CCW");
+    else if (t->ventral[0]) snprintf(w->ventral, sizeof w->ventral, "?");
+    return WC_OK;
+}
+
+/* Every chosen worm: its rows grouped (by worm index, in uniq's order), then read one by one. */
+static int read_worms(tread *t, io_recording *rec) {
+    int nsel = 0;
+    for (int i = 0; i < t->nr; i++)
+        if (t->wi[i] >= 0 && (t->nu > 1 || (long long)t->wi[i] == t->uniq[0])) {
+            t->rows[nsel].row = i;
+            t->rows[nsel].ts = t->wi[i]; /* group key for now */
+            nsel++;
+        }
+    qsort(t->rows, (size_t)nsel, sizeof *t->rows, cmp_trow); /* by worm index, then row */
+    int rc = io_rec_multi(rec, t->featuresN ? "tierpsy-featuresN" : "tierpsy-skeletons", t->nu);
+    if (rc != WC_OK) return wc_fail(rc, t->c.err, t->c.errlen, "%s: out of memory", t->c.path);
+    if (t->nu > 1 && t->nsk > 0 && (rc = read_all_skeletons(t)) != WC_OK) return rc;
+    int g0 = 0;
+    for (int wk = 0; wk < t->nu && rc == WC_OK; wk++) {
+        int g1 = g0;
+        while (g1 < nsel && (long long)t->wi[t->rows[g1].row] == t->uniq[wk]) g1++;
+        rc = read_worm(t, t->uniq[wk], t->rows + g0, g1 - g0, &rec->worms[wk]);
+        g0 = g1;
+    }
+    return rc;
+}
+
+/* Units as read, the strain from /experiment_info, and the metadata. */
+static int finish(tread *t, io_recording *rec) {
+    rec->t_to_s = 1.0 / t->fps;
+    rec->xy_to_um = t->xy_factor;
+    snprintf(rec->units_t, sizeof rec->units_t, "%s", !t->t_cal ? "frames" : t->have_tu ? t->time_units : "");
+    snprintf(rec->units_x, sizeof rec->units_x, "%s", t->featuresN ? (t->xy_cal ? "micrometers" : "pixels") : "pixels");
+    snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);
+    read_experiment_info(&t->c, rec->strain, sizeof rec->strain);
+    io_meta meta;
+    io_meta_begin(&meta);
+    wc_json_kstr(&meta.j, "software", "Tierpsy Tracker");
+    if (t->nu == 1) wc_json_knum(&meta.j, "worm_index", (double)t->uniq[0]);
+    wc_json_kbool(&meta.j, "time_calibrated", t->t_cal);
+    wc_json_kbool(&meta.j, "xy_calibrated", t->xy_cal);
+    if (t->t_cal) wc_json_knum(&meta.j, "fps", t->fps);
+    if (t->have_mpp) wc_json_knum(&meta.j, "microns_per_pixel", t->mpp);
+    if (t->ventral[0]) wc_json_kstr(&meta.j, "ventral_side", t->ventral);
+    if (!isnan(t->is_wt2)) wc_json_kbool(&meta.j, "is_WT2", t->is_wt2 != 0);
+    if (rec->strain[0]) wc_json_kstr(&meta.j, "strain", rec->strain);
+    if (io_meta_end(&meta, rec) != WC_OK)
+        return wc_fail(WC_ENOMEM, t->c.err, t->c.errlen, "%s: metadata: out of memory", t->c.path);
+    return WC_OK;
+}
+
 int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     return io_locked_read(io_read_tierpsy_unlocked, path, def, rec, err, errlen);
 }
@@ -281,443 +698,23 @@ int io_read_tierpsy_unlocked(const char *path, const io_read_def *def, io_record
     FILE *fp = fopen(path, "rb");
     if (!fp) return wc_fail(WC_EOPEN, err, errlen, "%s: cannot open: %s", path, strerror(errno));
     fclose(fp);
-
     H5E_auto2_t old_fn = NULL;
     void *old_data = NULL;
     H5Eget_auto2(H5E_DEFAULT, &old_fn, &old_data);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-
-    tctx c = {path, err, errlen, -1};
-    int rc = WC_OK;
-    hid_t td = -1, tdtype = -1, tdspace = -1, sk = -1, skspace = -1, memspace = -1;
-    double *wi = NULL, *tsr = NULL, *fno = NULL, *sid = NULL, *hs = NULL, *good = NULL, *blk = NULL, *blk_all = NULL;
-    long long *uniq = NULL, *skidx = NULL;
-    trow *rows = NULL;
-
-    if (H5Fis_hdf5(path) <= 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: file: not an HDF5 file", path);
-        goto done;
-    }
-    c.fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (c.fid < 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: file: cannot be opened as HDF5 (corrupt or truncated)", path);
-        goto done;
-    }
-    int featuresN = 0;
-    const char *skpath = NULL;
-    if (H5Lexists(c.fid, "/coordinates", H5P_DEFAULT) > 0 &&
-        H5Lexists(c.fid, "/coordinates/skeletons", H5P_DEFAULT) > 0) {
-        featuresN = 1;
-        skpath = "/coordinates/skeletons";
-    } else if (H5Lexists(c.fid, "/skeleton", H5P_DEFAULT) > 0) {
-        skpath = "/skeleton";
-    } else {
-        rc = wc_fail(WC_ENOTFORMAT, err, errlen,
-                     "%s: /coordinates/skeletons: missing, and no /skeleton either (not a Tierpsy featuresN or "
-                     "skeletons file)", path);
-        goto done;
-    }
-    if (H5Lexists(c.fid, TD, H5P_DEFAULT) <= 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": missing", path);
-        goto done;
-    }
-    td = H5Dopen2(c.fid, TD, H5P_DEFAULT);
-    if (td < 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": not a dataset (or unreadable)", path);
-        goto done;
-    }
-    tdtype = H5Dget_type(td);
-    tdspace = H5Dget_space(td);
-    if (H5Tget_class(tdtype) != H5T_COMPOUND) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": expected a table (compound dataset)", path);
-        goto done;
-    }
-    if (H5Sget_simple_extent_ndims(tdspace) != 1) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": expected a 1-D table, found %d dimensions", path,
-                     H5Sget_simple_extent_ndims(tdspace));
-        goto done;
-    }
-    hsize_t nr_h = 0;
-    H5Sget_simple_extent_dims(tdspace, &nr_h, NULL);
-    if (nr_h == 0) {
-        rc = wc_fail(WC_EVALUE, err, errlen, "%s: " TD ": no rows", path);
-        goto done;
-    }
-    if (nr_h > (hsize_t)INT32_MAX) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": too many rows", path);
-        goto done;
-    }
-    if ((rc = check_extent(&c, td, TD, nr_h, H5Tget_size(tdtype))) != 0) goto done;
-    int nr = (int)nr_h;
-    wi = malloc((size_t)nr * sizeof *wi);
-    tsr = malloc((size_t)nr * sizeof *tsr);
-    fno = malloc((size_t)nr * sizeof *fno);
-    sid = malloc((size_t)nr * sizeof *sid);
-    hs = malloc((size_t)nr * sizeof *hs);
-    good = malloc((size_t)nr * sizeof *good);
-    uniq = malloc((size_t)nr * sizeof *uniq);
-    rows = malloc((size_t)nr * sizeof *rows);
-    skidx = malloc((size_t)nr * sizeof *skidx);
-    if (!wi || !tsr || !fno || !sid || !hs || !good || !uniq || !rows || !skidx) {
-        rc = wc_fail(WC_ENOMEM, err, errlen, "%s: " TD ": out of memory", path);
-        goto done;
-    }
-    int r;
-    if ((r = read_field(&c, td, tdtype, "worm_index_joined", wi)) < 0) { rc = r; goto done; }
-    if (r == 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".worm_index_joined: missing", path);
-        goto done;
-    }
-    int have_ts, have_fn, have_sid, have_hs, have_good;
-    if ((have_ts = read_field(&c, td, tdtype, "timestamp_raw", tsr)) < 0) { rc = have_ts; goto done; }
-    if ((have_fn = read_field(&c, td, tdtype, "frame_number", fno)) < 0) { rc = have_fn; goto done; }
-    if ((have_sid = read_field(&c, td, tdtype, "skeleton_id", sid)) < 0) { rc = have_sid; goto done; }
-    if ((have_hs = read_field(&c, td, tdtype, "has_skeleton", hs)) < 0) { rc = have_hs; goto done; }
-    if ((have_good = read_field(&c, td, tdtype, "is_good_skel", good)) < 0) { rc = have_good; goto done; }
-    if (!have_ts && !have_fn) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": no timestamp_raw or frame_number field", path);
-        goto done;
-    }
-    if (featuresN && !have_sid) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".skeleton_id: missing", path);
-        goto done;
-    }
-
-    /* the worms present */
-    int nu = 0;
-    for (int i = 0; i < nr; i++) {
-        if (!isfinite(wi[i]) || wi[i] != floor(wi[i])) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".worm_index_joined: row %d: %g is not a worm index",
-                         path, i, wi[i]);
-            goto done;
-        }
-        if (wi[i] >= 0) uniq[nu++] = (long long)wi[i];
-    }
-    qsort(uniq, (size_t)nu, sizeof *uniq, cmp_ll);
-    int k = 0;
-    for (int i = 0; i < nu; i++)
-        if (k == 0 || uniq[i] != uniq[k - 1]) uniq[k++] = uniq[i];
-    nu = k;
-    if (nu == 0) {
-        rc = wc_fail(WC_EVALUE, err, errlen, "%s: " TD ".worm_index_joined: no valid worm (all rows are -1)", path);
-        goto done;
-    }
-    char list[256];
-    {
-        size_t o = 0;
-        list[0] = 0;
-        for (int i = 0; i < nu && o < sizeof list - 24; i++)
-            o += (size_t)snprintf(list + o, sizeof list - o, "%s%lld", i ? ", " : "", uniq[i]);
-        if (o >= sizeof list - 24 && nu > 0) snprintf(list + o, sizeof list - o, ", ...");
-    }
-    /* which worms: the one asked for, else every worm in the file */
-    long long want = -1;
-    if (def && def->worm) {
-        char *end;
-        errno = 0;
-        want = strtoll(def->worm, &end, 10);
-        int found = 0;
-        if (!*def->worm || *end || errno) found = -1;
-        for (int i = 0; i < nu && found == 0; i++) found = uniq[i] == want;
-        if (found != 1) {
-            rc = wc_fail(WC_EARG, err, errlen, "%s: " TD ".worm_index_joined: no worm '%s' (worms: %s)", path,
-                         def->worm, list);
-            goto done;
-        }
-        uniq[0] = want;
-        nu = 1;
-    }
-
-    /* units */
-    double fps = 1.0, mpp = NAN, v;
-    char time_units[32], xy_units[32], ventral[32];
-    int have_tu = attr_str(&c, "time_units", time_units, sizeof time_units);
-    int have_xu = attr_str(&c, "xy_units", xy_units, sizeof xy_units);
-    attr_str(&c, "ventral_side", ventral, sizeof ventral);
-    const char *fps_name = "fps", *fps_obj = TD, *mpp_obj = TD;
-    int have_fps = attr_num(&c, "fps", &v, &fps_obj);
-    if (have_fps < 0) { rc = have_fps; goto done; }
-    if (!have_fps) { /* Tierpsy: fps falls back to expected_fps */
-        fps_name = "expected_fps";
-        if ((have_fps = attr_num(&c, "expected_fps", &v, &fps_obj)) < 0) { rc = have_fps; goto done; }
-    }
-    if (have_fps) {
-        if (!isfinite(v) || v <= 0) {
-            rc = wc_fail(WC_EVALUE, err, errlen, "%s: %s@%s: %g is not a valid frame rate", path, fps_obj, fps_name, v);
-            goto done;
-        }
-        fps = v;
-    }
-    int have_mpp = attr_num(&c, "microns_per_pixel", &v, &mpp_obj);
-    if (have_mpp < 0) { rc = have_mpp; goto done; }
-    if (have_mpp) {
-        if (!isfinite(v) || v <= 0) {
-            rc = wc_fail(WC_EVALUE, err, errlen, "%s: %s@microns_per_pixel: %g is not a valid scale", path, mpp_obj, v);
-            goto done;
-        }
-        mpp = v;
-    }
-    double is_wt2 = NAN;
-    tctx cq = c; /* is_WT2 is informational only: no error if it is not a number */
-    cq.err = NULL;
-    cq.errlen = 0;
-    if (attr_num(&cq, "is_WT2", &v, NULL) == 1) is_wt2 = v;
-    /* Tierpsy's defaults: fps = 1 means frames unless time_units says otherwise */
-    int t_cal = have_fps && (have_tu ? strcmp(time_units, "frames") != 0 : fps != 1.0);
-    if (!t_cal) fps = 1.0;
-    /* Tierpsy's read rule: xy_units if given, else micrometres unless microns_per_pixel is 1 */
-    int xy_cal = have_xu ? is_microns(xy_units) : (have_mpp && mpp != 1.0);
-    double xy_factor = 1.0;
-    if (!featuresN && xy_cal) {
-        if (!have_mpp) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD "@microns_per_pixel: missing (xy_units is '%s')", path,
-                         xy_units);
-            goto done;
-        }
-        xy_factor = mpp;
-    }
-
-    /* skeleton array */
-    sk = H5Dopen2(c.fid, skpath, H5P_DEFAULT);
-    if (sk < 0) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: not a dataset (or unreadable)", path, skpath);
-        goto done;
-    }
-    skspace = H5Dget_space(sk);
-    hid_t sktype = H5Dget_type(sk);
-    H5T_class_t skcls = H5Tget_class(sktype);
-    int skstd = std_number_type(sktype);
-    H5Tclose(sktype);
-    int rank = H5Sget_simple_extent_ndims(skspace);
-    hsize_t dims[3] = {0, 0, 0};
-    if (rank != 3) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: expected 3 dimensions (skeletons, points, 2), found %d",
-                     path, skpath, rank);
-        goto done;
-    }
-    H5Sget_simple_extent_dims(skspace, dims, NULL);
-    if (dims[2] != 2) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: last dimension is %llu, expected 2 (x, y)", path, skpath,
-                     (unsigned long long)dims[2]);
-        goto done;
-    }
-    if (skcls != H5T_FLOAT && skcls != H5T_INTEGER) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: expected numbers, found %s", path, skpath,
-                     skcls == H5T_STRING ? "strings" : "a non-numeric type");
-        goto done;
-    }
-    if (!skstd) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: not a standard number type (damaged type description)", path,
-                     skpath);
-        goto done;
-    }
-    {
-        hid_t st = H5Dget_type(sk);
-        size_t es = H5Tget_size(st);
-        H5Tclose(st);
-        if ((rc = check_extent(&c, sk, skpath, dims[0] * dims[1] * dims[2], es)) != 0) goto done;
-    }
-    if (dims[1] < 2) {
-        rc = wc_fail(WC_EVALUE, err, errlen, "%s: %s: %llu points per skeleton: a skeleton needs at least 2", path,
-                     skpath, (unsigned long long)dims[1]);
-        goto done;
-    }
-    if (dims[1] > 100000) {
-        rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: too large", path, skpath);
-        goto done;
-    }
-    int npts = (int)dims[1];
-    long long nsk = (long long)dims[0];
-
-    /* all rows of the chosen worms, grouped by worm (in uniq's order), then each worm's in time
-     * order */
-    int nsel = 0;
-    for (int i = 0; i < nr; i++)
-        if (wi[i] >= 0 && (nu > 1 || (long long)wi[i] == uniq[0])) {
-            rows[nsel].row = i;
-            rows[nsel].ts = wi[i]; /* group key for now */
-            nsel++;
-        }
-    qsort(rows, (size_t)nsel, sizeof *rows, cmp_trow); /* by worm index, then row */
-    if ((rc = io_rec_multi(rec, featuresN ? "tierpsy-featuresN" : "tierpsy-skeletons", nu))) {
-        rc = wc_fail(rc, err, errlen, "%s: out of memory", path);
-        goto done;
-    }
-    /* several worms: read the skeleton array once (the worms' skeletons interleave in
-     * *_skeletons.hdf5, where a per-worm range would re-read most of it for every worm) */
-    if (nu > 1 && nsk > 0) {
-        if ((hsize_t)nsk * dims[1] * 2 > ((hsize_t)1 << 31)) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: too many skeletons to read at once (choose a worm)", path,
-                         skpath);
-            goto done;
-        }
-        blk_all = malloc((size_t)nsk * (size_t)npts * 2 * sizeof *blk_all);
-        if (!blk_all) {
-            rc = wc_fail(WC_ENOMEM, err, errlen, "%s: %s: out of memory", path, skpath);
-            goto done;
-        }
-        if (H5Dread(sk, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, blk_all) < 0) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: cannot be read (corrupt or truncated file)", path, skpath);
-            goto done;
-        }
-    }
-    int g0 = 0;
-    for (int wk = 0; wk < nu; wk++) {
-        long long wid = uniq[wk];
-        int g1 = g0;
-        while (g1 < nsel && (long long)wi[rows[g1].row] == wid) g1++;
-        trow *wr = rows + g0;
-        int nw = g1 - g0;
-        g0 = g1;
-        /* the worm's rows in time order: timestamp_raw, or frame_number where it has NaN */
-        int use_ts = have_ts;
-        for (int i = 0; i < nw && use_ts; i++)
-            if (!isfinite(tsr[wr[i].row])) use_ts = 0;
-        if (!use_ts && !have_fn) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".timestamp_raw: worm %lld: not finite, and no frame_number field",
-                         path, wid);
-            goto done;
-        }
-        for (int i = 0; i < nw; i++) {
-            double ts = use_ts ? tsr[wr[i].row] : fno[wr[i].row];
-            if (!isfinite(ts)) {
-                rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".frame_number: row %d: not a finite number", path,
-                             wr[i].row);
-                goto done;
-            }
-            wr[i].ts = ts;
-        }
-        qsort(wr, (size_t)nw, sizeof *wr, cmp_trow);
-        int k2 = 0;
-        for (int i = 0; i < nw; i++)
-            if (k2 == 0 || wr[i].ts != wr[k2 - 1].ts) wr[k2++] = wr[i]; /* duplicates: the first row */
-        nw = k2;
-        if (def && def->max_frames > 0 && def->max_frames < nw) nw = def->max_frames;
-        if ((hsize_t)nw * dims[1] > (hsize_t)INT32_MAX) {
-            rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: worm %lld: too large", path, skpath, wid);
-            goto done;
-        }
-
-        /* skeleton index of each frame (-1 = none) and the range to read */
-        long long lo = -1, hi = -1;
-        for (int i = 0; i < nw; i++) {
-            int row = wr[i].row;
-            double s = have_sid ? sid[row] : (double)row;
-            if (have_hs && hs[row] == 0) s = -1;
-            if (have_good && good[row] == 0) s = -1;
-            if (!isfinite(s) || s != floor(s) || s < -1 || s >= (double)nsk) {
-                rc = wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ".skeleton_id: row %d: %g is outside %s (0..%lld, or -1)",
-                             path, row, s, skpath, nsk - 1);
-                goto done;
-            }
-            long long si = (long long)s;
-            if (si >= 0) {
-                if (lo < 0 || si < lo) lo = si;
-                if (si > hi) hi = si;
-            }
-            skidx[i] = si;
-        }
-        free(blk);
-        blk = NULL;
-        if (blk_all) lo = 0; /* index the whole array */
-        if (lo >= 0 && !blk_all) {
-            hsize_t cnt = (hsize_t)(hi - lo + 1);
-            if (cnt * dims[1] * 2 > ((hsize_t)1 << 31)) {
-                rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: worm %lld spans too many skeletons", path, skpath, wid);
-                goto done;
-            }
-            blk = malloc((size_t)cnt * (size_t)npts * 2 * sizeof *blk);
-            if (!blk) {
-                rc = wc_fail(WC_ENOMEM, err, errlen, "%s: %s: out of memory", path, skpath);
-                goto done;
-            }
-            hsize_t start[3] = {(hsize_t)lo, 0, 0}, count[3] = {cnt, dims[1], 2};
-            if (memspace >= 0) H5Sclose(memspace);
-            if (H5Sselect_hyperslab(skspace, H5S_SELECT_SET, start, NULL, count, NULL) < 0 ||
-                (memspace = H5Screate_simple(3, count, NULL)) < 0 ||
-                H5Dread(sk, H5T_NATIVE_DOUBLE, memspace, skspace, H5P_DEFAULT, blk) < 0) {
-                rc = wc_fail(WC_EFORMAT, err, errlen, "%s: %s: cannot be read (corrupt or truncated file)", path,
-                             skpath);
-                goto done;
-            }
-        }
-
-        io_worm *w = &rec->worms[wk];
-        if (io_worm_alloc(w, nw, npts) != WC_OK) {
-            rc = wc_fail(WC_ENOMEM, err, errlen, "%s: out of memory", path);
-            goto done;
-        }
-        snprintf(w->id, sizeof w->id, "%lld", wid);
-        for (int i = 0; i < nw; i++) {
-            long long si = skidx[i];
-            w->t[i] = wr[i].ts / fps;
-            double *x = w->x + (size_t)i * npts, *y = w->y + (size_t)i * npts;
-            if (si < 0) {
-                for (int p = 0; p < npts; p++) x[p] = y[p] = NAN;
-                continue;
-            }
-            const double *bb = (blk_all ? blk_all : blk) + (size_t)(si - lo) * npts * 2;
-            for (int p = 0; p < npts; p++) {
-                if (isinf(bb[2 * p]) || isinf(bb[2 * p + 1])) {
-                    rc = wc_fail(WC_EVALUE, err, errlen, "%s: %s: skeleton %lld, point %d: infinite coordinate", path,
-                                 skpath, si, p);
-                    goto done;
-                }
-                x[p] = bb[2 * p] * xy_factor;
-                y[p] = bb[2 * p + 1] * xy_factor;
-            }
-        }
-        io_blank_partial_frames(w);
-        w->fps = fps;
-        snprintf(w->head, sizeof w->head, "L"); /* Tierpsy: head = first index */
-        if (strcmp(ventral, "clockwise") == 0) snprintf(w->ventral, sizeof w->ventral, "CW");
-        else if (strcmp(ventral, "anticlockwise") == 0 || strcmp(ventral, "counterclockwise") == 0)
-            snprintf(w->ventral, sizeof w->ventral, "CCW");
-        else if (ventral[0]) snprintf(w->ventral, sizeof w->ventral, "?");
-    }
-    rec->t_to_s = 1.0 / fps;
-    rec->xy_to_um = xy_factor;
-    snprintf(rec->units_t, sizeof rec->units_t, "%s", !t_cal ? "frames" : have_tu ? time_units : "");
-    snprintf(rec->units_x, sizeof rec->units_x, "%s", featuresN ? (xy_cal ? "micrometers" : "pixels") : "pixels");
-    snprintf(rec->units_y, sizeof rec->units_y, "%s", rec->units_x);
-
-    read_experiment_info(&c, rec->strain, sizeof rec->strain);
-    io_meta meta;
-    io_meta_begin(&meta);
-    wc_json_kstr(&meta.j, "software", "Tierpsy Tracker");
-    if (nu == 1) wc_json_knum(&meta.j, "worm_index", (double)uniq[0]);
-    wc_json_kbool(&meta.j, "time_calibrated", t_cal);
-    wc_json_kbool(&meta.j, "xy_calibrated", xy_cal);
-    if (t_cal) wc_json_knum(&meta.j, "fps", fps);
-    if (have_mpp) wc_json_knum(&meta.j, "microns_per_pixel", mpp);
-    if (ventral[0]) wc_json_kstr(&meta.j, "ventral_side", ventral);
-    if (!isnan(is_wt2)) wc_json_kbool(&meta.j, "is_WT2", is_wt2 != 0);
-    if (rec->strain[0]) wc_json_kstr(&meta.j, "strain", rec->strain);
-    if (io_meta_end(&meta, rec) != WC_OK) {
-        rc = wc_fail(WC_ENOMEM, err, errlen, "%s: metadata: out of memory", path);
-        goto done;
-    }
-    rc = WC_OK;
-
-done:
-    free(wi);
-    free(tsr);
-    free(fno);
-    free(sid);
-    free(hs);
-    free(good);
-    free(uniq);
-    free(rows);
-    free(skidx);
-    free(blk);
-    free(blk_all);
-    if (memspace >= 0) H5Sclose(memspace);
-    if (skspace >= 0) H5Sclose(skspace);
-    if (sk >= 0) H5Dclose(sk);
-    if (tdspace >= 0) H5Sclose(tdspace);
-    if (tdtype >= 0) H5Tclose(tdtype);
-    if (td >= 0) H5Dclose(td);
-    if (c.fid >= 0) H5Fclose(c.fid);
+    tread t;
+    memset(&t, 0, sizeof t);
+    t.c = (tctx){path, err, errlen, -1};
+    t.def = def;
+    t.td = t.tdtype = t.tdspace = t.sk = t.skspace = t.memspace = -1;
+    int rc = open_file(&t);
+    if (rc == WC_OK) rc = read_table(&t);
+    if (rc == WC_OK) rc = choose_worms(&t);
+    if (rc == WC_OK) rc = read_units(&t);
+    if (rc == WC_OK) rc = open_skeletons(&t);
+    if (rc == WC_OK) rc = read_worms(&t, rec);
+    if (rc == WC_OK) rc = finish(&t, rec);
+    tread_free(&t);
     H5Eset_auto2(H5E_DEFAULT, old_fn, old_data);
     if (rc != WC_OK) io_recording_free(rec);
     return rc;
