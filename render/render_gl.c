@@ -460,6 +460,319 @@ static int check_frame(const render_frame_desc *f, char *err, size_t errlen) {
     return WC_OK;
 }
 
+/* ---- render_frame, stage by stage ------------------------------------------------------------
+ * Per frame: set_frame_state, then per panel: panel_view (its viewport and scale), panel_curves
+ * (the worms' centrelines), panel_projection, and the passes in drawing order: agar and plate rim,
+ * grooves, annotation paths, shadows, worms, head markers; then read_back and the overlays. */
+
+/* One panel's view: pixels, micrometres, the light, the worms' radii. */
+typedef struct panel_view {
+    const render_panel *pan;
+    int x0, pw;
+    double Wu, Hu, umpp, ox, oy, aa_um;
+    double L[3], Ldir[2];
+    double rmax[RENDER_MAX_WORMS];
+} panel_view;
+
+/* Clear every buffer and put GL into the state every panel starts from. */
+static void set_frame_state(const render_ctx *ctx) {
+    GL(glBindFramebuffer)(GL_FRAMEBUFFER, ctx->msaa ? ctx->fbo_ms : ctx->fbo);
+    GL(glDisable)(GL_SCISSOR_TEST);
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    GL(glDepthMask)(GL_TRUE);
+    GL(glStencilMask)(0xFF);
+    GL(glClearColor)(0, 0, 0, 0);
+    GL(glClearDepth)(1.0);
+    GL(glClearStencil)(0);
+    GL(glClear)(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    GL(glEnableClientState)(GL_VERTEX_ARRAY);
+    GL(glEnableClientState)(GL_NORMAL_ARRAY);
+    GL(glEnableClientState)(GL_TEXTURE_COORD_ARRAY);
+    GL(glMatrixMode)(GL_MODELVIEW);
+    GL(glLoadIdentity)();
+    GL(glDisable)(GL_CULL_FACE);
+}
+
+/* Panel p's viewport (set, with its scissor), camera in micrometres and the light direction. */
+static void panel_view_init(const render_ctx *ctx, const render_frame_desc *f, int p, panel_view *v) {
+    const render_def *d = &ctx->def;
+    int W = d->width, H = d->height;
+    v->pan = &f->panels[p];
+    const render_camera *cam = &v->pan->camera;
+    render_panel_span(W, f->npanels, p, &v->x0, &v->pw);
+    v->Wu = cam->width_um;
+    v->Hu = cam->width_um * H / v->pw;
+    v->umpp = v->Wu / v->pw;
+    v->ox = cam->cx_um;
+    v->oy = cam->cy_um;
+    v->aa_um = ctx->msaa ? 0.0 : 1.2 * v->umpp; /* outline fringes replace MSAA */
+    double Ln = sqrt(d->light_dir[0] * d->light_dir[0] + d->light_dir[1] * d->light_dir[1] +
+                     d->light_dir[2] * d->light_dir[2]);
+    for (int k = 0; k < 3; k++) v->L[k] = d->light_dir[k] / Ln;
+    double Lxy = hypot(v->L[0], v->L[1]);
+    v->Ldir[0] = Lxy > 0 ? v->L[0] / Lxy : 0;
+    v->Ldir[1] = Lxy > 0 ? v->L[1] / Lxy : 0;
+    GL(glViewport)(v->x0, 0, v->pw, H);
+    GL(glScissor)(v->x0, 0, v->pw, H);
+    GL(glEnable)(GL_SCISSOR_TEST);
+}
+
+/* Centrelines of the panel's worms (relative to the camera) into the scratch curves, their radii
+ * into v->rmax; *zhi = the depth range's top. */
+static int panel_curves(const render_ctx *ctx, int p, panel_view *v, double *zhi, char *err, size_t errlen) {
+    render_scratch *s = ctx->s;
+    *zhi = 1.0;
+    for (int i = 0; i < v->pan->nworms; i++) {
+        const render_worm *w = &v->pan->worms[i];
+        char where[48];
+        snprintf(where, sizeof where, "panel %d worm %d", p, i);
+        /* Samples per segment: about one every 6 px, 1..4 (the outline is the only place the
+         * tessellation shows: lighting is per pixel). */
+        double seg = 0;
+        if (w->npts >= 2 && w->x && w->y && isfinite(w->x[0]) && isfinite(w->x[1]) && isfinite(w->y[0]) &&
+            isfinite(w->y[1]))
+            seg = hypot(w->x[1] - w->x[0], w->y[1] - w->y[0]) / v->umpp;
+        int sub = (int)ceil(seg / 6.0);
+        sub = sub < 1 ? 1 : sub > 4 ? 4 : sub;
+        int rc = render_curve_build(&s->curve[i], w, v->ox, v->oy, sub, err, errlen, where);
+        if (rc) return rc;
+        v->rmax[i] = worm_rmax(&s->curve[i]);
+        if (1.5 * v->rmax[i] + 2.0 > *zhi) *zhi = 1.5 * v->rmax[i] + 2.0;
+    }
+    return WC_OK;
+}
+
+/* Orthographic projection of the panel, depth zlo..zhi. */
+static void panel_projection(const panel_view *v, double zhi) {
+    double proj[16] = {0};
+    double zlo = -1.0;
+    proj[0] = 2.0 / v->Wu;
+    proj[5] = -2.0 / v->Hu; /* y flipped: GL row 0 (read first) is the top of the image */
+    proj[10] = -2.0 / (zhi - zlo);
+    proj[14] = (zhi + zlo) / (zhi - zlo);
+    proj[15] = 1.0;
+    GL(glMatrixMode)(GL_PROJECTION);
+    GL(glLoadMatrixd)(proj);
+}
+
+/* 1. agar (grid of vertex colours in lab coordinates), plate rim */
+static void pass_agar(const render_ctx *ctx, const panel_view *v, int *tris) {
+    const render_def *d = &ctx->def;
+    render_mesh *m = &ctx->s->mesh;
+    const render_panel *pan = v->pan;
+    GL(glDisable)(GL_DEPTH_TEST);
+    GL(glDisable)(GL_STENCIL_TEST);
+    GL(glDisable)(GL_BLEND);
+    /* Full colour masks wherever possible: a partial mask makes llvmpipe read-modify-write
+     * every pixel. Alpha stays 0 through the agar and groove passes (the shadow uses it). */
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    GL(glUseProgram)(ctx->prog[P_VCOL]);
+    const double agar[3] = {d->agar_rgb[0] / 255.0, d->agar_rgb[1] / 255.0, d->agar_rgb[2] / 255.0};
+    render_mesh_clear(m);
+    render_mesh_agar(m, v->ox, v->oy, v->Wu, v->Hu, v->umpp, v->pw, agar, d->agar_grain, d->vignette, v->Ldir);
+    draw_mesh(m, tris);
+    if (pan->plate_radius_um > 0) {
+        render_mesh_clear(m);
+        render_mesh_plate_rim(m, pan->plate_cx_um - v->ox, pan->plate_cy_um - v->oy, pan->plate_radius_um, v->Wu,
+                              v->Hu, v->umpp);
+        if (m->ni) {
+            GL(glEnable)(GL_BLEND);
+            GL(glBlendEquation)(GL_FUNC_ADD);
+            GL(glBlendFunc)(GL_DST_COLOR, GL_ZERO);
+            draw_mesh(m, tris);
+            GL(glDisable)(GL_BLEND);
+        }
+    }
+}
+
+/* 2. grooves */
+static void pass_grooves(const render_ctx *ctx, const panel_view *v, int *tris) {
+    const render_def *d = &ctx->def;
+    render_mesh *m = &ctx->s->mesh;
+    if (!(d->groove_depth > 0)) return;
+    render_mesh_clear(m);
+    for (int i = 0; i < v->pan->nworms; i++) {
+        const render_worm *w = &v->pan->worms[i];
+        if (w->ntrack < 2 || !w->track_x || !w->track_y) continue;
+        double tw = w->track_width_um > 0 ? w->track_width_um : 1.4 * v->rmax[i];
+        double hw = 0.5 * tw > 2.5 * v->umpp ? 0.5 * tw : 2.5 * v->umpp; /* stays legible zoomed out */
+        render_mesh_track(m, w->track_x, w->track_y, w->ntrack, v->ox, v->oy, hw, 1.5 * v->umpp, 0);
+    }
+    if (!m->ni) return;
+    GL(glUseProgram)(ctx->prog[P_GROOVE]);
+    u3(ctx->uni[P_GROOVE][U_L], v->L[0], v->L[1], v->L[2]);
+    u3(ctx->uni[P_GROOVE][U_A], d->groove_depth, 0, 0);
+    GL(glEnable)(GL_BLEND);
+    GL(glBlendEquation)(GL_FUNC_ADD);
+    GL(glBlendFunc)(GL_DST_COLOR, GL_SRC_COLOR);
+    GL(glEnable)(GL_STENCIL_TEST);
+    GL(glStencilFunc)(GL_EQUAL, 0, 0xFF);
+    GL(glStencilOp)(GL_KEEP, GL_KEEP, GL_INCR);
+    draw_mesh(m, tris);
+    GL(glDisable)(GL_STENCIL_TEST);
+    GL(glDisable)(GL_BLEND);
+}
+
+/* 2b. annotation paths: flat colour, anti-aliased edges */
+static void pass_paths(const render_ctx *ctx, const panel_view *v, int *tris) {
+    render_mesh *m = &ctx->s->mesh;
+    const render_panel *pan = v->pan;
+    if (pan->npaths <= 0) return;
+    GL(glUseProgram)(ctx->prog[P_FLAT]);
+    GL(glEnable)(GL_BLEND);
+    GL(glBlendEquation)(GL_FUNC_ADD);
+    GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    for (int i = 0; i < pan->npaths && i < RENDER_MAX_PATHS; i++) {
+        const render_path *pa = &pan->paths[i];
+        if (pa->n < 2 || !pa->x || !pa->y) continue;
+        double wpx = pa->width_px > 0 ? pa->width_px : 2.0;
+        render_mesh_clear(m);
+        render_mesh_polyline(m, pa->x, pa->y, pa->n, v->ox, v->oy, 0.5 * wpx * v->umpp, v->umpp, 1.0 * v->umpp, 0);
+        u3(ctx->uni[P_FLAT][U_A], pa->rgb[0] / 255.0, pa->rgb[1] / 255.0, pa->rgb[2] / 255.0);
+        draw_mesh(m, tris);
+    }
+    GL(glDisable)(GL_BLEND);
+}
+
+/* 3. shadows: darkness into alpha (max), then colour *= 1 - alpha */
+static void pass_shadows(const render_ctx *ctx, const panel_view *v, int *tris) {
+    const render_def *d = &ctx->def;
+    render_scratch *s = ctx->s;
+    render_mesh *m = &s->mesh;
+    const double *L = v->L, umpp = v->umpp, Wu = v->Wu, Hu = v->Hu;
+    if (!(d->shadow > 0) || v->pan->nworms <= 0) return;
+    render_mesh_clear(m);
+    for (int i = 0; i < v->pan->nworms; i++) {
+        double h = 0.8 * v->rmax[i]; /* height of the body's centre above the agar */
+        double dx = -L[0] / L[2] * h, dy = -L[1] / L[2] * h;
+        render_mesh_ribbon(m, &s->curve[i], dx, dy, 1.0, 0.45 * v->rmax[i] + 1.5 * umpp, 0);
+    }
+    GL(glUseProgram)(ctx->prog[P_SHADOW]);
+    u3(ctx->uni[P_SHADOW][U_A], d->shadow, 0.35, 0);
+    GL(glColorMask)(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+    GL(glEnable)(GL_BLEND);
+    GL(glBlendEquation)(GL_MAX);
+    draw_mesh(m, tris);
+    GL(glBlendEquation)(GL_FUNC_ADD);
+    GL(glBlendFunc)(GL_ZERO, GL_ONE_MINUS_DST_ALPHA);
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+    GL(glUseProgram)(ctx->prog[P_FLAT]);
+    u3(ctx->uni[P_FLAT][U_A], 0, 0, 0);
+    /* only over the shadows' bounding box (clipped to the view): a full-panel pass with a
+     * partial colour mask is one of the most expensive things llvmpipe does here */
+    double bx0 = INFINITY, by0 = INFINITY, bx1 = -INFINITY, by1 = -INFINITY;
+    for (int k = 0; k < m->nv; k++) {
+        const float *q = m->v + (size_t)k * RENDER_VTX_FLOATS;
+        bx0 = fmin(bx0, q[0]);
+        bx1 = fmax(bx1, q[0]);
+        by0 = fmin(by0, q[1]);
+        by1 = fmax(by1, q[1]);
+    }
+    bx0 = fmax(bx0 - umpp, -Wu / 2);
+    by0 = fmax(by0 - umpp, -Hu / 2);
+    bx1 = fmin(bx1 + umpp, Wu / 2);
+    by1 = fmin(by1 + umpp, Hu / 2);
+    if (bx1 > bx0 && by1 > by0) {
+        double xy[4][2] = {{bx0, by0}, {bx1, by0}, {bx1, by1}, {bx0, by1}};
+        double zz[4][2] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+        render_mesh_clear(m);
+        render_mesh_quad(m, xy, 0, zz, zz);
+        draw_mesh(m, tris);
+    }
+    GL(glDisable)(GL_BLEND);
+    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+}
+
+/* 4. worms */
+static void pass_worms(const render_ctx *ctx, const panel_view *v, int *tris) {
+    const render_def *d = &ctx->def;
+    render_scratch *s = ctx->s;
+    render_mesh *m = &s->mesh;
+    GL(glEnable)(GL_DEPTH_TEST);
+    GL(glDepthFunc)(GL_LESS);
+    GL(glUseProgram)(ctx->prog[P_WORM]);
+    for (int i = 0; i < v->pan->nworms; i++) {
+        const render_worm *w = &v->pan->worms[i];
+        const GLint *U = ctx->uni[P_WORM];
+        double rpx = v->rmax[i] / v->umpp;
+        int k = 2 * (int)ceil(rpx * 0.3); /* segments over the half circle, even, 6..12 */
+        k = k < 6 ? 6 : k > 12 ? 12 : k;
+        render_mesh_clear(m);
+        int body = render_mesh_tube(m, &s->curve[i], k, 0.5 * v->rmax[i], v->aa_um);
+        u3(U[U_L], v->L[0], v->L[1], v->L[2]);
+        u3(U[U_A], d->body_rgb[0] * w->tint[0] / 65025.0, d->body_rgb[1] * w->tint[1] / 65025.0,
+           d->body_rgb[2] * w->tint[2] / 65025.0);
+        u3(U[U_B], d->ventral_rgb[0] * w->tint[0] / 65025.0, d->ventral_rgb[1] * w->tint[1] / 65025.0,
+           d->ventral_rgb[2] * w->tint[2] / 65025.0);
+        u3(U[U_C], w->ventral > 0 ? 1.0 : w->ventral < 0 ? -1.0 : 0.0, 0, 0);
+        draw_range(m, 0, body, tris);
+        if (v->aa_um > 0) { /* outline fringe: blended, depth-tested, no depth writes */
+            GL(glEnable)(GL_BLEND);
+            GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+            GL(glDepthMask)(GL_FALSE);
+            draw_range(m, body, -1, tris);
+            GL(glDepthMask)(GL_TRUE);
+            GL(glDisable)(GL_BLEND);
+        }
+    }
+    GL(glDisable)(GL_DEPTH_TEST);
+}
+
+/* 5. head markers */
+static void pass_heads(const render_ctx *ctx, const panel_view *v, int *tris) {
+    const render_def *d = &ctx->def;
+    render_scratch *s = ctx->s;
+    render_mesh *m = &s->mesh;
+    GL(glUseProgram)(ctx->prog[P_FLAT]);
+    u3(ctx->uni[P_FLAT][U_A], d->head_rgb[0] / 255.0, d->head_rgb[1] / 255.0, d->head_rgb[2] / 255.0);
+    render_mesh_clear(m);
+    for (int i = 0; i < v->pan->nworms; i++) {
+        if (!v->pan->worms[i].head_marker) continue;
+        double r = 0.5 * v->rmax[i];
+        if (r < 2.5 * v->umpp) r = 2.5 * v->umpp;
+        render_mesh_disc(m, s->curve[i].x[0], s->curve[i].y[0], r, 0, 24, v->aa_um);
+    }
+    GL(glEnable)(GL_BLEND);
+    GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    draw_mesh(m, tris);
+    GL(glDisable)(GL_BLEND);
+}
+
+/* Panel p, every pass. */
+static int draw_panel(const render_ctx *ctx, const render_frame_desc *f, int p, int *tris, char *err,
+                      size_t errlen) {
+    panel_view v;
+    panel_view_init(ctx, f, p, &v);
+    double zhi;
+    int rc = panel_curves(ctx, p, &v, &zhi, err, errlen);
+    if (rc) return rc;
+    panel_projection(&v, zhi);
+    pass_agar(ctx, &v, tris);
+    pass_grooves(ctx, &v, tris);
+    pass_paths(ctx, &v, tris);
+    pass_shadows(ctx, &v, tris);
+    pass_worms(ctx, &v, tris);
+    pass_heads(ctx, &v, tris);
+    if (ctx->s->mesh.oom) return wc_fail(WC_ENOMEM, err, errlen, "render: panel %d: out of memory building geometry", p);
+    return WC_OK;
+}
+
+/* The finished image into rgb (resolving MSAA first). */
+static int read_back(const render_ctx *ctx, uint8_t *rgb, char *err, size_t errlen) {
+    int W = ctx->def.width, H = ctx->def.height;
+    if (ctx->msaa) {
+        GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo_ms);
+        GL(glBindFramebuffer)(GL_DRAW_FRAMEBUFFER, ctx->fbo);
+        GL(glBlitFramebuffer)(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo);
+    GL(glPixelStorei)(GL_PACK_ALIGNMENT, 1);
+    GL(glReadPixels)(0, 0, W, H, GL_RGB, GL_UNSIGNED_BYTE, rgb);
+    GLenum e = GL(glGetError)();
+    if (e != GL_NO_ERROR) return wc_fail(WC_EGL, err, errlen, "render: frame: OpenGL error 0x%04x", (unsigned)e);
+    return WC_OK;
+}
+
 int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb, size_t rgb_size,
                  render_stats *stats, char *err, size_t errlen) {
     double t0 = 1e3 * wc_now();
@@ -478,256 +791,18 @@ int render_frame(const render_ctx *ctx, const render_frame_desc *f, uint8_t *rgb
     if (!make_current(ctx)) {
         return wc_fail(WC_EGL, err, errlen, "render: OSMesa: cannot make the context current");
     }
-    render_scratch *s = ctx->s;
-    render_mesh *m = &s->mesh;
     int tris = 0;
-
-    double Ln = sqrt(d->light_dir[0] * d->light_dir[0] + d->light_dir[1] * d->light_dir[1] +
-                     d->light_dir[2] * d->light_dir[2]);
-    double L[3] = {d->light_dir[0] / Ln, d->light_dir[1] / Ln, d->light_dir[2] / Ln};
-    double Lxy = hypot(L[0], L[1]);
-    double Ldir[2] = {Lxy > 0 ? L[0] / Lxy : 0, Lxy > 0 ? L[1] / Lxy : 0};
-
-    GL(glBindFramebuffer)(GL_FRAMEBUFFER, ctx->msaa ? ctx->fbo_ms : ctx->fbo);
-    GL(glDisable)(GL_SCISSOR_TEST);
-    GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    GL(glDepthMask)(GL_TRUE);
-    GL(glStencilMask)(0xFF);
-    GL(glClearColor)(0, 0, 0, 0);
-    GL(glClearDepth)(1.0);
-    GL(glClearStencil)(0);
-    GL(glClear)(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    GL(glEnableClientState)(GL_VERTEX_ARRAY);
-    GL(glEnableClientState)(GL_NORMAL_ARRAY);
-    GL(glEnableClientState)(GL_TEXTURE_COORD_ARRAY);
-    GL(glMatrixMode)(GL_MODELVIEW);
-    GL(glLoadIdentity)();
-    GL(glDisable)(GL_CULL_FACE);
-
-    for (int p = 0; p < f->npanels && rc == WC_OK; p++) {
-        const render_panel *pan = &f->panels[p];
-        const render_camera *cam = &pan->camera;
-        int x0, pw;
-        render_panel_span(W, f->npanels, p, &x0, &pw);
-        double Wu = cam->width_um, Hu = cam->width_um * H / pw, umpp = Wu / pw;
-        double ox = cam->cx_um, oy = cam->cy_um;
-        double aa_um = ctx->msaa ? 0.0 : 1.2 * umpp; /* outline fringes replace MSAA */
-        GL(glViewport)(x0, 0, pw, H);
-        GL(glScissor)(x0, 0, pw, H);
-        GL(glEnable)(GL_SCISSOR_TEST);
-
-        /* Centrelines of this panel's worms (relative to the camera). */
-        double zhi = 1.0, rmax[RENDER_MAX_WORMS];
-        for (int i = 0; i < pan->nworms; i++) {
-            const render_worm *w = &pan->worms[i];
-            char where[48];
-            snprintf(where, sizeof where, "panel %d worm %d", p, i);
-            /* Samples per segment: about one every 6 px, 1..4 (the outline is the only place the
-             * tessellation shows: lighting is per pixel). */
-            double seg = 0;
-            if (w->npts >= 2 && w->x && w->y && isfinite(w->x[0]) && isfinite(w->x[1]) &&
-                isfinite(w->y[0]) && isfinite(w->y[1]))
-                seg = hypot(w->x[1] - w->x[0], w->y[1] - w->y[0]) / umpp;
-            int sub = (int)ceil(seg / 6.0);
-            sub = sub < 1 ? 1 : sub > 4 ? 4 : sub;
-            rc = render_curve_build(&s->curve[i], w, ox, oy, sub, err, errlen, where);
-            if (rc) break;
-            rmax[i] = worm_rmax(&s->curve[i]);
-            if (1.5 * rmax[i] + 2.0 > zhi) zhi = 1.5 * rmax[i] + 2.0;
-        }
-        if (rc) break;
-        double proj[16] = {0};
-        double zlo = -1.0;
-        proj[0] = 2.0 / Wu;
-        proj[5] = -2.0 / Hu; /* y flipped: GL row 0 (read first) is the top of the image */
-        proj[10] = -2.0 / (zhi - zlo);
-        proj[14] = (zhi + zlo) / (zhi - zlo);
-        proj[15] = 1.0;
-        GL(glMatrixMode)(GL_PROJECTION);
-        GL(glLoadMatrixd)(proj);
-
-        /* 1. agar (grid of vertex colours in lab coordinates), plate rim */
-        GL(glDisable)(GL_DEPTH_TEST);
-        GL(glDisable)(GL_STENCIL_TEST);
-        GL(glDisable)(GL_BLEND);
-        /* Full colour masks wherever possible: a partial mask makes llvmpipe read-modify-write
-         * every pixel. Alpha stays 0 through the agar and groove passes (the shadow uses it). */
-        GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-        GL(glUseProgram)(ctx->prog[P_VCOL]);
-        const double agar[3] = {d->agar_rgb[0] / 255.0, d->agar_rgb[1] / 255.0, d->agar_rgb[2] / 255.0};
-        render_mesh_clear(m);
-        render_mesh_agar(m, ox, oy, Wu, Hu, umpp, pw, agar, d->agar_grain, d->vignette, Ldir);
-        draw_mesh(m, &tris);
-        if (pan->plate_radius_um > 0) {
-            render_mesh_clear(m);
-            render_mesh_plate_rim(m, pan->plate_cx_um - ox, pan->plate_cy_um - oy, pan->plate_radius_um,
-                                  Wu, Hu, umpp);
-            if (m->ni) {
-                GL(glEnable)(GL_BLEND);
-                GL(glBlendEquation)(GL_FUNC_ADD);
-                GL(glBlendFunc)(GL_DST_COLOR, GL_ZERO);
-                draw_mesh(m, &tris);
-                GL(glDisable)(GL_BLEND);
-            }
-        }
-
-        /* 2. grooves */
-        if (d->groove_depth > 0) {
-            render_mesh_clear(m);
-            for (int i = 0; i < pan->nworms; i++) {
-                const render_worm *w = &pan->worms[i];
-                if (w->ntrack < 2 || !w->track_x || !w->track_y) continue;
-                double tw = w->track_width_um > 0 ? w->track_width_um : 1.4 * rmax[i];
-                double hw = 0.5 * tw > 2.5 * umpp ? 0.5 * tw : 2.5 * umpp; /* stays legible zoomed out */
-                render_mesh_track(m, w->track_x, w->track_y, w->ntrack, ox, oy, hw, 1.5 * umpp, 0);
-            }
-            if (m->ni) {
-                GL(glUseProgram)(ctx->prog[P_GROOVE]);
-                u3(ctx->uni[P_GROOVE][U_L], L[0], L[1], L[2]);
-                u3(ctx->uni[P_GROOVE][U_A], d->groove_depth, 0, 0);
-                GL(glEnable)(GL_BLEND);
-                GL(glBlendEquation)(GL_FUNC_ADD);
-                GL(glBlendFunc)(GL_DST_COLOR, GL_SRC_COLOR);
-                GL(glEnable)(GL_STENCIL_TEST);
-                GL(glStencilFunc)(GL_EQUAL, 0, 0xFF);
-                GL(glStencilOp)(GL_KEEP, GL_KEEP, GL_INCR);
-                draw_mesh(m, &tris);
-                GL(glDisable)(GL_STENCIL_TEST);
-                GL(glDisable)(GL_BLEND);
-            }
-        }
-
-        /* 2b. annotation paths: flat colour, anti-aliased edges */
-        if (pan->npaths > 0) {
-            GL(glUseProgram)(ctx->prog[P_FLAT]);
-            GL(glEnable)(GL_BLEND);
-            GL(glBlendEquation)(GL_FUNC_ADD);
-            GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-            for (int i = 0; i < pan->npaths && i < RENDER_MAX_PATHS; i++) {
-                const render_path *pa = &pan->paths[i];
-                if (pa->n < 2 || !pa->x || !pa->y) continue;
-                double wpx = pa->width_px > 0 ? pa->width_px : 2.0;
-                render_mesh_clear(m);
-                render_mesh_polyline(m, pa->x, pa->y, pa->n, ox, oy, 0.5 * wpx * umpp, umpp, 1.0 * umpp, 0);
-                u3(ctx->uni[P_FLAT][U_A], pa->rgb[0] / 255.0, pa->rgb[1] / 255.0, pa->rgb[2] / 255.0);
-                draw_mesh(m, &tris);
-            }
-            GL(glDisable)(GL_BLEND);
-        }
-
-        /* 3. shadows: darkness into alpha (max), then colour *= 1 - alpha */
-        if (d->shadow > 0 && pan->nworms > 0) {
-            render_mesh_clear(m);
-            for (int i = 0; i < pan->nworms; i++) {
-                double h = 0.8 * rmax[i]; /* height of the body's centre above the agar */
-                double dx = -L[0] / L[2] * h, dy = -L[1] / L[2] * h;
-                render_mesh_ribbon(m, &s->curve[i], dx, dy, 1.0, 0.45 * rmax[i] + 1.5 * umpp, 0);
-            }
-            GL(glUseProgram)(ctx->prog[P_SHADOW]);
-            u3(ctx->uni[P_SHADOW][U_A], d->shadow, 0.35, 0);
-            GL(glColorMask)(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
-            GL(glEnable)(GL_BLEND);
-            GL(glBlendEquation)(GL_MAX);
-            draw_mesh(m, &tris);
-            GL(glBlendEquation)(GL_FUNC_ADD);
-            GL(glBlendFunc)(GL_ZERO, GL_ONE_MINUS_DST_ALPHA);
-            GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
-            GL(glUseProgram)(ctx->prog[P_FLAT]);
-            u3(ctx->uni[P_FLAT][U_A], 0, 0, 0);
-            /* only over the shadows' bounding box (clipped to the view): a full-panel pass with a
-             * partial colour mask is one of the most expensive things llvmpipe does here */
-            double bx0 = INFINITY, by0 = INFINITY, bx1 = -INFINITY, by1 = -INFINITY;
-            for (int v = 0; v < m->nv; v++) {
-                const float *q = m->v + (size_t)v * RENDER_VTX_FLOATS;
-                bx0 = fmin(bx0, q[0]);
-                bx1 = fmax(bx1, q[0]);
-                by0 = fmin(by0, q[1]);
-                by1 = fmax(by1, q[1]);
-            }
-            bx0 = fmax(bx0 - umpp, -Wu / 2);
-            by0 = fmax(by0 - umpp, -Hu / 2);
-            bx1 = fmin(bx1 + umpp, Wu / 2);
-            by1 = fmin(by1 + umpp, Hu / 2);
-            if (bx1 > bx0 && by1 > by0) {
-                double xy[4][2] = {{bx0, by0}, {bx1, by0}, {bx1, by1}, {bx0, by1}};
-                double zz[4][2] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
-                render_mesh_clear(m);
-                render_mesh_quad(m, xy, 0, zz, zz);
-                draw_mesh(m, &tris);
-            }
-            GL(glDisable)(GL_BLEND);
-            GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-        }
-
-        /* 4. worms */
-        GL(glEnable)(GL_DEPTH_TEST);
-        GL(glDepthFunc)(GL_LESS);
-        GL(glUseProgram)(ctx->prog[P_WORM]);
-        for (int i = 0; i < pan->nworms; i++) {
-            const render_worm *w = &pan->worms[i];
-            const GLint *U = ctx->uni[P_WORM];
-            double rpx = rmax[i] / umpp;
-            int k = 2 * (int)ceil(rpx * 0.3); /* segments over the half circle, even, 6..12 */
-            k = k < 6 ? 6 : k > 12 ? 12 : k;
-            render_mesh_clear(m);
-            int body = render_mesh_tube(m, &s->curve[i], k, 0.5 * rmax[i], aa_um);
-            u3(U[U_L], L[0], L[1], L[2]);
-            u3(U[U_A], d->body_rgb[0] * w->tint[0] / 65025.0, d->body_rgb[1] * w->tint[1] / 65025.0,
-               d->body_rgb[2] * w->tint[2] / 65025.0);
-            u3(U[U_B], d->ventral_rgb[0] * w->tint[0] / 65025.0, d->ventral_rgb[1] * w->tint[1] / 65025.0,
-               d->ventral_rgb[2] * w->tint[2] / 65025.0);
-            u3(U[U_C], w->ventral > 0 ? 1.0 : w->ventral < 0 ? -1.0 : 0.0, 0, 0);
-            draw_range(m, 0, body, &tris);
-            if (aa_um > 0) { /* outline fringe: blended, depth-tested, no depth writes */
-                GL(glEnable)(GL_BLEND);
-                GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-                GL(glDepthMask)(GL_FALSE);
-                draw_range(m, body, -1, &tris);
-                GL(glDepthMask)(GL_TRUE);
-                GL(glDisable)(GL_BLEND);
-            }
-        }
-        GL(glDisable)(GL_DEPTH_TEST);
-
-        /* 5. head markers */
-        GL(glUseProgram)(ctx->prog[P_FLAT]);
-        u3(ctx->uni[P_FLAT][U_A], d->head_rgb[0] / 255.0, d->head_rgb[1] / 255.0, d->head_rgb[2] / 255.0);
-        render_mesh_clear(m);
-        for (int i = 0; i < pan->nworms; i++) {
-            if (!pan->worms[i].head_marker) continue;
-            double r = 0.5 * rmax[i];
-            if (r < 2.5 * umpp) r = 2.5 * umpp;
-            render_mesh_disc(m, s->curve[i].x[0], s->curve[i].y[0], r, 0, 24, aa_um);
-        }
-        GL(glEnable)(GL_BLEND);
-        GL(glBlendFunc)(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-        draw_mesh(m, &tris);
-        GL(glDisable)(GL_BLEND);
-        if (m->oom) {
-            rc = wc_fail(WC_ENOMEM, err, errlen, "render: panel %d: out of memory building geometry", p);
-        }
-    }
+    set_frame_state(ctx);
+    for (int p = 0; p < f->npanels && rc == WC_OK; p++) rc = draw_panel(ctx, f, p, &tris, err, errlen);
     GL(glUseProgram)(0);
     GL(glDisable)(GL_SCISSOR_TEST);
     GL(glColorMask)(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     if (rc) return rc;
     GL(glFinish)();
     double t1 = 1e3 * wc_now();
-
-    if (ctx->msaa) {
-        GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo_ms);
-        GL(glBindFramebuffer)(GL_DRAW_FRAMEBUFFER, ctx->fbo);
-        GL(glBlitFramebuffer)(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    }
-    GL(glBindFramebuffer)(GL_READ_FRAMEBUFFER, ctx->fbo);
-    GL(glPixelStorei)(GL_PACK_ALIGNMENT, 1);
-    GL(glReadPixels)(0, 0, W, H, GL_RGB, GL_UNSIGNED_BYTE, rgb);
-    GLenum e = GL(glGetError)();
+    rc = read_back(ctx, rgb, err, errlen);
     double t2 = 1e3 * wc_now();
-    if (e != GL_NO_ERROR) {
-        return wc_fail(WC_EGL, err, errlen, "render: frame: OpenGL error 0x%04x", (unsigned)e);
-    }
-
+    if (rc) return rc;
     render_image im = {rgb, W, H, 0, 0, W, H};
     render_draw_overlays(&im, d, f);
     double t3 = 1e3 * wc_now();
