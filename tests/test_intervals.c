@@ -7,7 +7,13 @@
  *   - K in sliding windows (30 s, every 15 s) recovers a K that changes half way through a
  *     synthetic recording (120 s of real postures moved at K = 10, then at K = 100), by the
  *     reference objective on the noise-free recording and by the robust estimator with 1 um of
- *     noise. */
+ *     noise;
+ *   - coverage on seeded noisy synthetic recordings (a travelling-wave crawler, 0.45 Hz, 60 s at
+ *     30 fps, moved in the body frame at K = 5, 20, 100, with 1, 2, 5 um of noise, 4 seeds each:
+ *     not the eigenworm matrix of test_robust): the robust estimator's 95 % interval covers the
+ *     true K in at least 90 % of the cases. The reference objective's interval is printed beside
+ *     it: it is the sampling interval of the reference's own estimate, which tracking noise (and
+ *     the frame-by-frame scheme) biases, so it does not cover the truth on noisy input. */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdio.h>
@@ -196,6 +202,68 @@ static void t_windows_see_the_change(void **state) {
     check_windows(1.0, 1);
 }
 
+static void t_coverage_noisy_synthetic(void **state) {
+    (void)state;
+    enum { NF = 1800, NP = 49, NSEED = 4 };
+    double *X = malloc(sizeof(double) * NF * NP), *Y = malloc(sizeof(double) * NF * NP);
+    double *mx = malloc(sizeof(double) * NF * NP), *my = malloc(sizeof(double) * NF * NP);
+    double *nx = malloc(sizeof(double) * NF * NP), *ny = malloc(sizeof(double) * NF * NP);
+    synth_wave(0.8, 0.65, 0.45 / 30, NP, NF, X, Y);
+    for (int i = 0; i < NF * NP; i++) {
+        X[i] *= 1000; /* a 1 mm worm */
+        Y[i] *= 1000;
+    }
+    const double Ks[] = {5, 20, 100}, sd[] = {1, 2, 5};
+    int n = 0, ncomp = 0, cov = 0, cov_ref = 0;
+    for (int k = 0; k < 3; k++) {
+        assert_int_equal(synth_move_body(X, Y, NP, NF, 30, Ks[k], 0, mx, my), 0);
+        for (int s = 0; s < 3; s++) {
+            int c1 = 0, c2 = 0, m1 = 0;
+            for (int seed = 0; seed < NSEED; seed++) {
+                memcpy(nx, mx, sizeof(double) * NF * NP);
+                memcpy(ny, my, sizeof(double) * NF * NP);
+                unsigned long long sv = 9001 + 1000 * k + 100 * s + seed;
+                synth_noise(nx, NF * NP, sd[s], &sv);
+                synth_noise(ny, NF * NP, sd[s], &sv);
+                rft_track tr;
+                char err[256];
+                assert_int_equal(rft_preprocess(NULL, 30, nx, ny, NF, NP, NULL, &tr, err, sizeof err), WC_OK);
+                rft_fit_result r;
+                assert_int_equal(rft_fit_linear_robust(&tr, NULL, NULL, &r), WC_OK);
+                n++;
+                if (!isnan(r.lo)) {
+                    m1++;
+                    c1 += r.lo <= Ks[k] && Ks[k] <= r.hi;
+                }
+                rft_predict_def d = rft_predict_default_def();
+                d.fit_ratio = 1;
+                rft_prediction p;
+                memset(&p, 0, sizeof p);
+                assert_int_equal(rft_predict(&tr, &d, 0, &p, err, sizeof err), WC_OK);
+                assert_false(isnan(p.ratio_lo)); /* 27 periods: always an interval */
+                c2 += p.ratio_lo <= Ks[k] && Ks[k] <= p.ratio_hi;
+                rft_prediction_free(&p);
+                rft_track_free(&tr);
+            }
+            print_message("K %5g, noise %g um: robust interval covers K in %d of %d; reference's in %d of %d\n", Ks[k],
+                          sd[s], c1, m1, c2, NSEED);
+            ncomp += m1;
+            cov += c1;
+            cov_ref += c2;
+        }
+    }
+    print_message("coverage of the 95 %% intervals: robust %d of %d (%.1f %%; %d computed of %d cases), reference "
+                  "%d of %d\n", cov, ncomp, 100.0 * cov / ncomp, ncomp, n, cov_ref, n);
+    assert_true(ncomp >= 0.9 * n);   /* 60 s: an interval nearly always */
+    assert_true(cov >= 0.9 * ncomp); /* the requirement */
+    free(X);
+    free(Y);
+    free(mx);
+    free(my);
+    free(nx);
+    free(ny);
+}
+
 static yajl_val json_of(const char *cmd) {
     char *out = NULL;
     assert_int_equal(tu_run(cmd, &out), 0);
@@ -266,6 +334,7 @@ int main(void) {
         cmocka_unit_test(t_profile_known_answer),
         cmocka_unit_test(t_cb4853_unbounded),
         cmocka_unit_test(t_windows_see_the_change),
+        cmocka_unit_test(t_coverage_noisy_synthetic),
         cmocka_unit_test(t_cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
