@@ -97,7 +97,7 @@ def test_power_law_and_argument_errors():
 
 def test_robust_estimator_is_less_biased_by_noise():
     """Postures moved at a known slip with 5 um of tracking noise: the robust K stays nearer the
-    noise-free fit than the reference objective's K (README: 65.6 vs 51.7 at K = 50)."""
+    noise-free fit than the reference objective's K, and its interval surrounds its estimate."""
     x, y, t = wave_worm(slip=0.7, nframes=600)
     clean = wc.fit(wc.Worm(x, y, t))["K"]
     rng = np.random.default_rng(7)
@@ -123,6 +123,8 @@ def test_reference_objective_and_fit_cb4853():
         assert rel(p.fit_error, obj) < 1e-9, k
     f = wc.fit(rec)
     assert f["diverged"] and rel(f["fit_error"], 0.00054021256447524496) < 1e-9
+    # CB4853 does not determine K: its interval has no upper bound (README: "K > 244")
+    assert 100 < f["K_lo"] < 1e6 and f["K_hi"] == float("inf")
 
 
 def test_same_numbers_as_the_cli(tmp_path):
@@ -137,3 +139,6 @@ def test_same_numbers_as_the_cli(tmp_path):
     p = wc.predict(tmp_path / "w.csv")
     assert rel(j["ratio"], p.ratio) < 1e-12 and rel(j["fit_error"], p.fit_error) < 1e-12
     assert j["frames"] == p.frames and j["segments"] == p.segments
+    # the interval: the same numbers, and it surrounds the fitted K
+    assert rel(j["ratio_lo"], p.ratio_lo) < 1e-12 and rel(j["ratio_hi"], p.ratio_hi) < 1e-12
+    assert j["interval_blocks"] == p.interval_blocks and p.ratio_lo <= p.ratio <= p.ratio_hi

@@ -147,12 +147,16 @@ class Prediction:
     change, rad). Scalars: model, ratio (K, NaN for the power law), phi (NaN for the linear
     model), diverged (no slip fits best), fit_error, fit_evals, obs_distance_um,
     pred_distance_um, frames, segments, nonconverged, frames_filled, frames_dropped, length_um
-    (the normalising body length), dt_s. summary() gives the scalars as a dict."""
+    (the normalising body length), dt_s; ratio_lo, ratio_hi (phi_lo, phi_hi for the power law):
+    the fitted parameter's 95 % interval (NaN when it was given or the recording is too short;
+    hi = inf: no upper bound), undulation_period_s and interval_blocks (its calibration).
+    summary() gives the scalars as a dict."""
 
     _ARRAYS = ("frame", "segment", "t", "obs_x", "obs_y", "pred_x", "pred_y", "pred_theta")
     _SCALARS = ("model", "ratio", "phi", "diverged", "fit_error", "fit_evals", "obs_distance_um",
                 "pred_distance_um", "frames", "segments", "nonconverged", "frames_filled",
-                "frames_dropped", "length_um", "dt_s")
+                "frames_dropped", "length_um", "dt_s", "ratio_lo", "ratio_hi", "phi_lo", "phi_hi",
+                "undulation_period_s", "interval_blocks")
 
     def __init__(self, d):
         for k in self._ARRAYS + self._SCALARS:
