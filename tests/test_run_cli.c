@@ -91,6 +91,9 @@ static void t_scene_run(void **state) {
     char err[2048];
     scene_default(&sc);
     assert_int_equal(scene_load(tu_scene("forward.scene"), &sc, err, sizeof err), 0);
+    /* the prescribed 0.45 Hz wave (forward.scene's own gait is proprioceptive) */
+    assert_int_equal(scene_set(&sc, "proprio.enabled=0", err, sizeof err), 0);
+    assert_int_equal(scene_set(&sc, "body.stiffness_Nm2=1e-13", err, sizeof err), 0);
     scene_run_def d = scene_run_default_def();
     d.seconds = 2.5; /* shorter than the scene's duration: only this far */
     scene_result r;
@@ -108,7 +111,9 @@ static void t_scene_run(void **state) {
     char dir[4096], p[4300];
     snprintf(dir, sizeof dir, "%s", tu_tmppath("scene_run_dir"));
     rm_rf(dir);
-    assert_int_equal(tu_cli_run(NULL, "run '%s' -o '%s' --seconds 2.5 -q", tu_scene("forward.scene"), dir), 0);
+    assert_int_equal(tu_cli_run(NULL, "run '%s' -o '%s' --seconds 2.5 -q --set proprio.enabled=0 --set body.stiffness_Nm2=1e-13",
+                                tu_scene("forward.scene"), dir),
+                     0);
     snprintf(p, sizeof p, "%s/path.csv", dir);
     tu_csv c;
     assert_int_equal(tu_csv_load(p, &c), 0);
