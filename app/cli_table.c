@@ -1,6 +1,6 @@
-/* cli_table.c — table-driven command-line parsing and help (see cli_table.h). */
+/* cli_table.c — table-driven command-line parsing and help (see cli_table_priv.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "cli_table.h"
+#include "app/cli_table_priv.h"
 
 #include <errno.h>
 #include <limits.h>

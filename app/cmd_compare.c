@@ -5,8 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "io/io.h"
 #include "sim/sim.h"
 
@@ -84,7 +84,7 @@ static int measure_file(const char *path, const char *worm, int max_frames, cons
     snprintf(out->worm, sizeof out->worm, "%s", w->id);
     if (w->holds != IO_HOLDS_SKELETON || w->npts < 3) {
         snprintf(out->err, sizeof out->err, "%s: worm %s: holds no skeletons (%s)", path, w->id,
-                 cli_holds_name(w->holds));
+                 io_holds_name(w->holds));
         io_recording_free(&rec);
         return -1;
     }
@@ -133,27 +133,27 @@ static void cell(char *buf, size_t n, const char *fmt, double v) {
     else snprintf(buf, n, fmt, v);
 }
 
-static void emit_match(yajl_gen g, const sim_kymo_match *km) {
-    yajl_gen_map_open(g);
-    cli_json_key(g, "correlation"); cli_json_num(g, km->correlation);
-    cli_json_key(g, "lag_s"); cli_json_num(g, km->lag_s);
-    cli_json_key(g, "overlap_s"); cli_json_num(g, km->overlap_s);
-    cli_json_key(g, "rms_curvature_difference_per_L"); cli_json_num(g, km->rms_diff_per_L);
-    cli_json_key(g, "rms_head_tail_difference_L"); cli_json_num(g, km->head_tail_rms_L);
-    yajl_gen_map_close(g);
+static void emit_match(wc_json *g, const sim_kymo_match *km) {
+    wc_json_obj(g);
+    wc_json_key(g, "correlation"); wc_json_num(g, km->correlation);
+    wc_json_key(g, "lag_s"); wc_json_num(g, km->lag_s);
+    wc_json_key(g, "overlap_s"); wc_json_num(g, km->overlap_s);
+    wc_json_key(g, "rms_curvature_difference_per_L"); wc_json_num(g, km->rms_diff_per_L);
+    wc_json_key(g, "rms_head_tail_difference_L"); wc_json_num(g, km->head_tail_rms_L);
+    wc_json_obj_end(g);
 }
 
-static void emit_json(yajl_gen g, const measured *m) {
-    yajl_gen_map_open(g);
-    cli_json_key(g, "file"); cli_json_str(g, m->path);
-    cli_json_key(g, "worm"); cli_json_str(g, m->worm);
-    cli_json_key(g, "frames_used"); cli_json_int(g, m->k.frames_used);
-    cli_json_key(g, "wave_direction"); cli_json_int(g, m->k.wave_direction);
+static void emit_json(wc_json *g, const measured *m) {
+    wc_json_obj(g);
+    wc_json_key(g, "file"); wc_json_str(g, m->path);
+    wc_json_key(g, "worm"); wc_json_str(g, m->worm);
+    wc_json_key(g, "frames_used"); wc_json_int(g, m->k.frames_used);
+    wc_json_key(g, "wave_direction"); wc_json_int(g, m->k.wave_direction);
     for (int i = 0; i < NROWS; i++) {
-        cli_json_key(g, k_rows[i].name);
-        cli_json_num(g, get(&m->k, &k_rows[i]));
+        wc_json_key(g, k_rows[i].name);
+        wc_json_num(g, get(&m->k, &k_rows[i]));
     }
-    yajl_gen_map_close(g);
+    wc_json_obj_end(g);
 }
 
 int cmd_compare(int argc, char **argv) {
@@ -183,19 +183,20 @@ int cmd_compare(int argc, char **argv) {
     sim_kymogram_free(&m[0].kymo);
     sim_kymogram_free(&m[1].kymo);
     if (json) {
-        yajl_gen g = cli_json_new();
-        yajl_gen_map_open(g);
-        cli_json_key(g, "a");
+        cli_json cj;
+        wc_json *g = cli_json_open(&cj);
+        wc_json_obj(g);
+        wc_json_key(g, "a");
         emit_json(g, &m[0]);
-        cli_json_key(g, "b");
+        wc_json_key(g, "b");
         emit_json(g, &m[1]);
-        cli_json_key(g, "kymogram");
+        wc_json_key(g, "kymogram");
         emit_match(g, &km);
-        yajl_gen_map_close(g);
-        return cli_json_finish(g, stdout) ? CLI_EXIT_RUNTIME : CLI_EXIT_OK;
+        wc_json_obj_end(g);
+        return cli_json_close(&cj, stdout) ? CLI_EXIT_RUNTIME : CLI_EXIT_OK;
     }
     printf("%-36s %16s %16s %10s\n", "measure", "A", "B", "B/A");
-    printf("%-36s %16.16s %16.16s\n", "file", cli_basename(files[0]), cli_basename(files[1]));
+    printf("%-36s %16.16s %16.16s\n", "file", wc_path_base(files[0]), wc_path_base(files[1]));
     printf("%-36s %16s %16s\n", "worm", m[0].worm, m[1].worm);
     printf("%-36s %16d %16d\n", "frames_used", m[0].k.frames_used, m[1].k.frames_used);
     printf("%-36s %16s %16s\n", "wave_direction",

@@ -6,8 +6,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 
 #define CMD "convert"
 

@@ -12,8 +12,8 @@
 #include <omp.h>
 
 #include "batch/batch.h"
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "plot/plot.h"
 
 #define CMD "fit"

@@ -5,8 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 
 #define CMD "info"
 
@@ -34,9 +34,9 @@ static const cli_cmd k_cmd = {
     "2 bad usage.\n",
     1, -1, "missing FILE argument", NULL};
 
-static void str_or_null(yajl_gen g, const char *key, const char *s) {
-    cli_json_key(g, key);
-    cli_json_str(g, s && s[0] ? s : NULL);
+static void str_or_null(wc_json *g, const char *key, const char *s) {
+    wc_json_key(g, key);
+    wc_json_str(g, s && s[0] ? s : NULL);
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -55,16 +55,16 @@ static double median_dt(const double *t, int n) {
     return m;
 }
 
-static void emit_worm(yajl_gen g, const io_worm *w) {
-    yajl_gen_map_open(g);
-    cli_json_key(g, "id");
-    cli_json_str(g, w->id);
-    cli_json_key(g, "frames");
-    cli_json_int(g, w->nframes);
-    cli_json_key(g, "points_per_frame");
-    cli_json_int(g, w->npts);
-    cli_json_key(g, "holds");
-    cli_json_str(g, cli_holds_name(w->holds));
+static void emit_worm(wc_json *g, const io_worm *w) {
+    wc_json_obj(g);
+    wc_json_key(g, "id");
+    wc_json_str(g, w->id);
+    wc_json_key(g, "frames");
+    wc_json_int(g, w->nframes);
+    wc_json_key(g, "points_per_frame");
+    wc_json_int(g, w->npts);
+    wc_json_key(g, "holds");
+    wc_json_str(g, io_holds_name(w->holds));
 
     /* frames with a complete skeleton, and the mean polyline length over them */
     int nskel = 0, nany = 0;
@@ -96,24 +96,24 @@ static void emit_worm(yajl_gen g, const io_worm *w) {
             for (int p = 0; p + 1 < w->npts; p++) len_sum += hypot(x[p + 1] - x[p], y[p + 1] - y[p]);
         }
     }
-    cli_json_key(g, "frames_with_skeleton");
-    cli_json_int(g, nskel);
-    cli_json_key(g, "frames_with_position");
-    cli_json_int(g, nany);
-    cli_json_key(g, "has_centroid");
-    cli_json_bool(g, w->cx != NULL && w->cy != NULL);
-    cli_json_key(g, "has_perimeter");
-    cli_json_bool(g, w->has_perimeter);
+    wc_json_key(g, "frames_with_skeleton");
+    wc_json_int(g, nskel);
+    wc_json_key(g, "frames_with_position");
+    wc_json_int(g, nany);
+    wc_json_key(g, "has_centroid");
+    wc_json_bool(g, w->cx != NULL && w->cy != NULL);
+    wc_json_key(g, "has_perimeter");
+    wc_json_bool(g, w->has_perimeter);
 
-    cli_json_key(g, "fps");
-    cli_json_num(g, w->fps);
+    wc_json_key(g, "fps");
+    wc_json_num(g, w->fps);
     double dur = w->nframes > 0 ? w->t[w->nframes - 1] - w->t[0] : NAN;
-    cli_json_key(g, "duration_s");
-    cli_json_num(g, w->nframes > 0 ? dur : NAN);
-    cli_json_key(g, "t_first_s");
-    cli_json_num(g, w->nframes > 0 ? w->t[0] : NAN);
-    cli_json_key(g, "t_last_s");
-    cli_json_num(g, w->nframes > 0 ? w->t[w->nframes - 1] : NAN);
+    wc_json_key(g, "duration_s");
+    wc_json_num(g, w->nframes > 0 ? dur : NAN);
+    wc_json_key(g, "t_first_s");
+    wc_json_num(g, w->nframes > 0 ? w->t[0] : NAN);
+    wc_json_key(g, "t_last_s");
+    wc_json_num(g, w->nframes > 0 ? w->t[w->nframes - 1] : NAN);
 
     /* time gaps: steps longer than 1.5 nominal frame intervals */
     double dt = (isfinite(w->fps) && w->fps > 0) ? 1.0 / w->fps : median_dt(w->t, w->nframes);
@@ -130,51 +130,51 @@ static void emit_worm(yajl_gen g, const io_worm *w) {
             }
         }
     }
-    cli_json_key(g, "time_gaps");
-    yajl_gen_map_open(g);
-    cli_json_key(g, "count");
-    cli_json_int(g, ngaps);
-    cli_json_key(g, "longest_s");
-    cli_json_num(g, longest);
-    cli_json_key(g, "missing_frames");
-    cli_json_int(g, missing);
-    yajl_gen_map_close(g);
+    wc_json_key(g, "time_gaps");
+    wc_json_obj(g);
+    wc_json_key(g, "count");
+    wc_json_int(g, ngaps);
+    wc_json_key(g, "longest_s");
+    wc_json_num(g, longest);
+    wc_json_key(g, "missing_frames");
+    wc_json_int(g, missing);
+    wc_json_obj_end(g);
 
-    cli_json_key(g, "nan_gaps");
-    yajl_gen_map_open(g);
-    cli_json_key(g, "count");
-    cli_json_int(g, nan_runs);
-    cli_json_key(g, "longest_s");
-    cli_json_num(g, nan_longest);
-    cli_json_key(g, "missing_frames");
-    cli_json_int(g, nan_frames);
-    cli_json_key(g, "leading_frames");
-    cli_json_int(g, first_any < 0 ? w->nframes : first_any);
-    cli_json_key(g, "trailing_frames");
-    cli_json_int(g, last_any < 0 ? 0 : w->nframes - 1 - last_any);
-    yajl_gen_map_close(g);
+    wc_json_key(g, "nan_gaps");
+    wc_json_obj(g);
+    wc_json_key(g, "count");
+    wc_json_int(g, nan_runs);
+    wc_json_key(g, "longest_s");
+    wc_json_num(g, nan_longest);
+    wc_json_key(g, "missing_frames");
+    wc_json_int(g, nan_frames);
+    wc_json_key(g, "leading_frames");
+    wc_json_int(g, first_any < 0 ? w->nframes : first_any);
+    wc_json_key(g, "trailing_frames");
+    wc_json_int(g, last_any < 0 ? 0 : w->nframes - 1 - last_any);
+    wc_json_obj_end(g);
 
     str_or_null(g, "head", w->head);
     str_or_null(g, "ventral", w->ventral);
 
-    cli_json_key(g, "length_um");
-    yajl_gen_map_open(g);
-    cli_json_key(g, "value");
+    wc_json_key(g, "length_um");
+    wc_json_obj(g);
+    wc_json_key(g, "value");
     if (isfinite(w->length_um)) {
-        cli_json_num(g, w->length_um);
+        wc_json_num(g, w->length_um);
         str_or_null(g, "source", "file");
     } else if (nskel > 0) {
-        cli_json_num(g, len_sum / nskel);
+        wc_json_num(g, len_sum / nskel);
         str_or_null(g, "source", "computed");
     } else {
-        cli_json_num(g, NAN);
+        wc_json_num(g, NAN);
         str_or_null(g, "source", NULL);
     }
-    yajl_gen_map_close(g);
+    wc_json_obj_end(g);
 
-    cli_json_key(g, "posture_only");
-    cli_json_bool(g, w->posture_only);
-    yajl_gen_map_close(g);
+    wc_json_key(g, "posture_only");
+    wc_json_bool(g, w->posture_only);
+    wc_json_obj_end(g);
 }
 
 /* Describe one file on one line of stdout. Returns the exit status for it. */
@@ -187,45 +187,46 @@ static int info_one(const char *file, const cli_rft_opts *o) {
         return CLI_EXIT_RUNTIME;
     }
 
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
     str_or_null(g, "format", rec.format);
     str_or_null(g, "file", file);
-    cli_json_key(g, "chunks");
-    cli_json_int(g, rec.nchunks);
+    wc_json_key(g, "chunks");
+    wc_json_int(g, rec.nchunks);
     str_or_null(g, "strain", rec.strain);
-    cli_json_key(g, "metadata");
-    cli_json_embed(g, rec.metadata_json);
+    wc_json_key(g, "metadata");
+    wc_json_embed(g, rec.metadata_json);
 
-    cli_json_key(g, "units");
-    yajl_gen_map_open(g);
-    cli_json_key(g, "read");
-    yajl_gen_map_open(g);
+    wc_json_key(g, "units");
+    wc_json_obj(g);
+    wc_json_key(g, "read");
+    wc_json_obj(g);
     str_or_null(g, "t", rec.units_t);
     str_or_null(g, "x", rec.units_x);
     str_or_null(g, "y", rec.units_y);
-    yajl_gen_map_close(g);
-    cli_json_key(g, "converted");
-    yajl_gen_map_open(g);
+    wc_json_obj_end(g);
+    wc_json_key(g, "converted");
+    wc_json_obj(g);
     str_or_null(g, "t", "s");
     str_or_null(g, "x", "um");
     str_or_null(g, "y", "um");
-    cli_json_key(g, "t_to_s");
-    cli_json_num(g, rec.t_to_s);
-    cli_json_key(g, "xy_to_um");
-    cli_json_num(g, rec.xy_to_um);
-    yajl_gen_map_close(g);
-    yajl_gen_map_close(g);
+    wc_json_key(g, "t_to_s");
+    wc_json_num(g, rec.t_to_s);
+    wc_json_key(g, "xy_to_um");
+    wc_json_num(g, rec.xy_to_um);
+    wc_json_obj_end(g);
+    wc_json_obj_end(g);
 
-    cli_json_key(g, "nworms");
-    cli_json_int(g, rec.nworms);
-    cli_json_key(g, "worms");
-    yajl_gen_array_open(g);
+    wc_json_key(g, "nworms");
+    wc_json_int(g, rec.nworms);
+    wc_json_key(g, "worms");
+    wc_json_arr(g);
     for (int i = 0; i < rec.nworms; i++) emit_worm(g, &rec.worms[i]);
-    yajl_gen_array_close(g);
-    yajl_gen_map_close(g);
+    wc_json_arr_end(g);
+    wc_json_obj_end(g);
 
-    int rc = cli_json_finish(g, stdout);
+    int rc = cli_json_close(&cj, stdout);
     io_recording_free(&rec);
     if (rc != 0) {
         fprintf(stderr, "wormcrawl info: stdout: write failed\n");

@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "batch/batch.h"
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 
 #define CMD "merge"
 

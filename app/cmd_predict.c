@@ -8,8 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "predict/predict.h"
 
 #define CMD "predict"
@@ -234,72 +234,73 @@ static int print_json(const predict_opts *op, const predict_result *r) {
     const io_worm *w = &rec.worms[r->worm];
     const double seconds = r->seconds;
     const int body_frame = r->body_frame, fitted = r->fitted;
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
-    cli_json_key(g, "model");
-    cli_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
-    cli_json_key(g, "ratio");
-    cli_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
-    cli_json_key(g, "phi");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
-    cli_json_key(g, "diverged");
-    cli_json_bool(g, pred.diverged);
-    cli_json_key(g, "frames");
-    cli_json_int(g, pred.nrows);
-    cli_json_key(g, "segments");
-    cli_json_int(g, pred.nsegments);
-    cli_json_key(g, "fit_error");
-    cli_json_num(g, pred.fit_error);
-    cli_json_key(g, "obs_distance_um");
-    cli_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
-    cli_json_key(g, "pred_distance_um");
-    cli_json_num(g, pred.pred_distance_um);
-    cli_json_key(g, "seconds");
-    cli_json_num(g, seconds);
-    cli_json_key(g, "file");
-    cli_json_str(g, o.file);
-    cli_json_key(g, "worm");
-    cli_json_str(g, w->id);
-    cli_json_key(g, "strain");
-    cli_json_str(g, rec.strain[0] ? rec.strain : NULL);
-    cli_json_key(g, "format");
-    cli_json_str(g, rec.format);
-    cli_json_key(g, "fit_method");
-    cli_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
-    cli_json_key(g, "fit_evals");
-    cli_json_int(g, pred.fit_evals);
-    cli_json_key(g, "nonconverged");
-    cli_json_int(g, pred.nonconverged);
-    cli_json_key(g, "body_frame");
-    cli_json_bool(g, body_frame);
-    cli_json_key(g, "posture_only");
-    cli_json_bool(g, w->posture_only);
-    cli_json_key(g, "length_um");
-    cli_json_num(g, tr.length_um);
-    cli_json_key(g, "fps");
-    cli_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
-    cli_json_key(g, "frames_filled");
-    cli_json_int(g, tr.nfilled);
-    cli_json_key(g, "frames_dropped");
-    cli_json_int(g, tr.ndropped);
-    cli_json_key(g, "heading_change_deg");
-    cli_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
-    cli_json_key(g, "substeps");
-    cli_json_int(g, pred.substeps);
-    cli_json_key(g, "time_scheme");
-    cli_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
-    cli_json_key(g, "substeps_converged");
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
+    wc_json_key(g, "model");
+    wc_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
+    wc_json_key(g, "ratio");
+    wc_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
+    wc_json_key(g, "phi");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
+    wc_json_key(g, "diverged");
+    wc_json_bool(g, pred.diverged);
+    wc_json_key(g, "frames");
+    wc_json_int(g, pred.nrows);
+    wc_json_key(g, "segments");
+    wc_json_int(g, pred.nsegments);
+    wc_json_key(g, "fit_error");
+    wc_json_num(g, pred.fit_error);
+    wc_json_key(g, "obs_distance_um");
+    wc_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
+    wc_json_key(g, "pred_distance_um");
+    wc_json_num(g, pred.pred_distance_um);
+    wc_json_key(g, "seconds");
+    wc_json_num(g, seconds);
+    wc_json_key(g, "file");
+    wc_json_str(g, o.file);
+    wc_json_key(g, "worm");
+    wc_json_str(g, w->id);
+    wc_json_key(g, "strain");
+    wc_json_str(g, rec.strain[0] ? rec.strain : NULL);
+    wc_json_key(g, "format");
+    wc_json_str(g, rec.format);
+    wc_json_key(g, "fit_method");
+    wc_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
+    wc_json_key(g, "fit_evals");
+    wc_json_int(g, pred.fit_evals);
+    wc_json_key(g, "nonconverged");
+    wc_json_int(g, pred.nonconverged);
+    wc_json_key(g, "body_frame");
+    wc_json_bool(g, body_frame);
+    wc_json_key(g, "posture_only");
+    wc_json_bool(g, w->posture_only);
+    wc_json_key(g, "length_um");
+    wc_json_num(g, tr.length_um);
+    wc_json_key(g, "fps");
+    wc_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
+    wc_json_key(g, "frames_filled");
+    wc_json_int(g, tr.nfilled);
+    wc_json_key(g, "frames_dropped");
+    wc_json_int(g, tr.ndropped);
+    wc_json_key(g, "heading_change_deg");
+    wc_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
+    wc_json_key(g, "substeps");
+    wc_json_int(g, pred.substeps);
+    wc_json_key(g, "time_scheme");
+    wc_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
+    wc_json_key(g, "substeps_converged");
     if (pred.substeps_converged < 0)
-        cli_json_str(g, NULL);
+        wc_json_str(g, NULL);
     else
-        cli_json_bool(g, pred.substeps_converged);
-    cli_json_key(g, "power_units");
-    cli_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
+        wc_json_bool(g, pred.substeps_converged);
+    wc_json_key(g, "power_units");
+    wc_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
                     : o.power_units == RFT_POWER_PHYSICAL ? "physical" : "body-per-frame");
-    cli_json_key(g, "agar_pct");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
-    yajl_gen_map_close(g);
-    return cli_json_finish(g, stdout);
+    wc_json_key(g, "agar_pct");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
+    wc_json_obj_end(g);
+    return cli_json_close(&cj, stdout);
 }
 
 /* The short summary on stdout. */

@@ -8,8 +8,8 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "movie/movie.h"
 #include "render/render.h"
 
@@ -96,7 +96,7 @@ typedef struct progress {
 
 static void show_progress(void *ctx, int done, int total) {
     progress *p = ctx;
-    double now = cli_now();
+    double now = wc_now();
     if (now - p->t_last <= 0.25 && done != total) return;
     p->t_last = now;
     fprintf(stderr, "\rrender: frame %d/%d (%3.0f%%), %.0f fps ", done, total, 100.0 * done / total,
@@ -154,7 +154,7 @@ int cmd_render(int argc, char **argv) {
     int ok = movie_source_load(input, &ld, &src, err, sizeof err) == 0 &&
              (!o.compare || movie_source_load(o.compare, &ld, &cmp, err, sizeof err) == 0) &&
              (!o.path_csv || movie_paths_load(o.path_csv, &src, &paths, err, sizeof err) == 0);
-    progress pr = {cli_now(), 0};
+    progress pr = {wc_now(), 0};
     int tty = !o.quiet && isatty(STDERR_FILENO);
     movie_stats st;
     if (ok) ok = movie_render(&d, &src, o.compare ? &cmp : NULL, o.path_csv ? &paths : NULL, o.output,

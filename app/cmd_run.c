@@ -9,8 +9,8 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "io/io.h"
 #include "movie/movie.h"
 #include "scenes/scene.h"
@@ -152,26 +152,24 @@ static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_re
     snprintf(protocol, sizeof protocol,
              "simulated by wormcrawl run (ODE body, resistive-force drag): scene %s, %d segments, K = %g", sc->name,
              sim_model_segments(m), sim_model_def(m)->drag.ratio);
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
-    cli_json_key(g, "protocol"); cli_json_str(g, protocol);
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
+    wc_json_key(g, "protocol"); wc_json_str(g, protocol);
     /* WCON's metadata "media" names what the worm moved in (rft/'s medium table) */
     const char *media = sim_model_def(m)->drag.medium;
     if (media[0]) {
-        cli_json_key(g, "media"); cli_json_str(g, media);
+        wc_json_key(g, "media"); wc_json_str(g, media);
     }
-    cli_json_key(g, "software");
-    yajl_gen_map_open(g);
-    cli_json_key(g, "name"); cli_json_str(g, "wormcrawl run");
-    cli_json_key(g, "version"); cli_json_str(g, WORMCRAWL_VERSION);
-    cli_json_key(g, "settings");
-    cli_json_embed(g, settings); /* null when missing */
-    yajl_gen_map_close(g);
-    yajl_gen_map_close(g);
-    const unsigned char *jb = NULL;
-    size_t jn = 0;
-    char *meta = yajl_gen_get_buf(g, &jb, &jn) == yajl_gen_status_ok ? strndup((const char *)jb, jn) : NULL;
-    yajl_gen_free(g);
+    wc_json_key(g, "software");
+    wc_json_obj(g);
+    wc_json_key(g, "name"); wc_json_str(g, "wormcrawl run");
+    wc_json_key(g, "version"); wc_json_str(g, WORMCRAWL_VERSION);
+    wc_json_key(g, "settings");
+    wc_json_embed(g, settings); /* null when missing */
+    wc_json_obj_end(g);
+    wc_json_obj_end(g);
+    char *meta = cli_json_take(&cj);
     if (!meta) {
         snprintf(err, errlen, "worm.wcon: out of memory");
         return -1;
@@ -193,49 +191,50 @@ static void write_summary(FILE *f, const scene *sc, const sim_model *m, const si
                           const char *settings) {
     const sim_def *d = sim_model_def(m);
     const neuro_def *nd = neuro_model_def(sim_model_neuro(m));
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
-    cli_json_key(g, "scene"); cli_json_str(g, sc->name);
-    cli_json_key(g, "scene_file"); cli_json_str(g, sc->path[0] ? sc->path : NULL);
-    cli_json_key(g, "segments"); cli_json_int(g, sim_model_segments(m));
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
+    wc_json_key(g, "scene"); wc_json_str(g, sc->name);
+    wc_json_key(g, "scene_file"); wc_json_str(g, sc->path[0] ? sc->path : NULL);
+    wc_json_key(g, "segments"); wc_json_int(g, sim_model_segments(m));
     {
         /* the medium (rft/'s table): renderers draw a liquid or an agar plate from it */
         rft_medium md;
         int have = d->drag.medium[0] && rft_medium_lookup(d->drag.medium, &md, NULL, 0) == WC_OK;
-        cli_json_key(g, "medium"); cli_json_str(g, have ? md.name : NULL);
-        cli_json_key(g, "medium_kind"); cli_json_str(g, have ? rft_medium_kind_name(md.kind) : NULL);
-        cli_json_key(g, "viscosity_mPa_s"); cli_json_num(g, have ? md.viscosity_mPa_s : NAN);
-        cli_json_key(g, "agar_pct"); cli_json_num(g, have ? md.agar_pct : NAN);
+        wc_json_key(g, "medium"); wc_json_str(g, have ? md.name : NULL);
+        wc_json_key(g, "medium_kind"); wc_json_str(g, have ? rft_medium_kind_name(md.kind) : NULL);
+        wc_json_key(g, "viscosity_mPa_s"); wc_json_num(g, have ? md.viscosity_mPa_s : NAN);
+        wc_json_key(g, "agar_pct"); wc_json_num(g, have ? md.agar_pct : NAN);
         /* false when the scene set the drag by hand (alpha_t, ratio, a K path, the power law) */
         int from = have && d->drag.law == SIM_DRAG_LINEAR &&
                    fabs(sim_drag_alpha_t(&d->drag) / md.alpha_t_Ns_m2 - 1) < 1e-12 &&
                    fabs(d->drag.ratio * md.alpha_t_Ns_m2 / md.alpha_n_Ns_m2 - 1) < 1e-12;
-        cli_json_key(g, "drag_from_medium"); yajl_gen_bool(g, from);
+        wc_json_key(g, "drag_from_medium"); wc_json_bool(g, from);
     }
-    cli_json_key(g, "drag_law"); cli_json_str(g, d->drag.law == SIM_DRAG_POWER ? "power" : "linear");
-    cli_json_key(g, "ratio"); cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio : NAN);
-    cli_json_key(g, "alpha_n_Ns_m2");
-    cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio * sim_drag_alpha_t(&d->drag) : NAN);
-    cli_json_key(g, "alpha_t_Ns_m2"); cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? sim_drag_alpha_t(&d->drag) : NAN);
-    cli_json_key(g, "proprioception"); cli_json_int(g, nd->proprio.enabled);
-    cli_json_key(g, "sim_seconds"); cli_json_num(g, r->sim_seconds);
-    cli_json_key(g, "wall_seconds"); cli_json_num(g, wall);
-    cli_json_key(g, "realtime_factor"); cli_json_num(g, wall > 0 ? r->sim_seconds / wall : NAN);
-    cli_json_key(g, "steps"); cli_json_int(g, r->steps);
-    cli_json_key(g, "dt_s"); cli_json_num(g, sim_model_dt(m));
-    cli_json_key(g, "frames"); cli_json_int(g, r->nframes);
-    cli_json_key(g, "fps"); cli_json_num(g, sc->fps);
-    cli_json_key(g, "mean_speed_um_s"); cli_json_num(g, k->mean_speed_um_s);
-    cli_json_key(g, "frequency_hz"); cli_json_num(g, k->frequency_hz);
-    cli_json_key(g, "wavelength_body_lengths"); cli_json_num(g, k->wavelength_body_lengths);
-    cli_json_key(g, "amplitude"); cli_json_num(g, k->amplitude);
-    cli_json_key(g, "curvature_amplitude_per_L"); cli_json_num(g, k->curvature_amplitude_per_L);
-    cli_json_key(g, "wave_direction"); cli_json_int(g, k->wave_direction);
-    cli_json_key(g, "slip"); cli_json_num(g, k->slip);
-    cli_json_key(g, "analytic_slip");
-    cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR && isfinite(k->amplitude) ? sim_analytic_slip(k->amplitude, d->drag.ratio) : NAN);
-    cli_json_key(g, "heading_change_deg"); cli_json_num(g, k->heading_change_deg);
-    cli_json_key(g, "min_head_tail_distance_body_lengths"); cli_json_num(g, k->min_head_tail_distance_body_lengths);
+    wc_json_key(g, "drag_law"); wc_json_str(g, d->drag.law == SIM_DRAG_POWER ? "power" : "linear");
+    wc_json_key(g, "ratio"); wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio : NAN);
+    wc_json_key(g, "alpha_n_Ns_m2");
+    wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio * sim_drag_alpha_t(&d->drag) : NAN);
+    wc_json_key(g, "alpha_t_Ns_m2"); wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? sim_drag_alpha_t(&d->drag) : NAN);
+    wc_json_key(g, "proprioception"); wc_json_int(g, nd->proprio.enabled);
+    wc_json_key(g, "sim_seconds"); wc_json_num(g, r->sim_seconds);
+    wc_json_key(g, "wall_seconds"); wc_json_num(g, wall);
+    wc_json_key(g, "realtime_factor"); wc_json_num(g, wall > 0 ? r->sim_seconds / wall : NAN);
+    wc_json_key(g, "steps"); wc_json_int(g, r->steps);
+    wc_json_key(g, "dt_s"); wc_json_num(g, sim_model_dt(m));
+    wc_json_key(g, "frames"); wc_json_int(g, r->nframes);
+    wc_json_key(g, "fps"); wc_json_num(g, sc->fps);
+    wc_json_key(g, "mean_speed_um_s"); wc_json_num(g, k->mean_speed_um_s);
+    wc_json_key(g, "frequency_hz"); wc_json_num(g, k->frequency_hz);
+    wc_json_key(g, "wavelength_body_lengths"); wc_json_num(g, k->wavelength_body_lengths);
+    wc_json_key(g, "amplitude"); wc_json_num(g, k->amplitude);
+    wc_json_key(g, "curvature_amplitude_per_L"); wc_json_num(g, k->curvature_amplitude_per_L);
+    wc_json_key(g, "wave_direction"); wc_json_int(g, k->wave_direction);
+    wc_json_key(g, "slip"); wc_json_num(g, k->slip);
+    wc_json_key(g, "analytic_slip");
+    wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR && isfinite(k->amplitude) ? sim_analytic_slip(k->amplitude, d->drag.ratio) : NAN);
+    wc_json_key(g, "heading_change_deg"); wc_json_num(g, k->heading_change_deg);
+    wc_json_key(g, "min_head_tail_distance_body_lengths"); wc_json_num(g, k->min_head_tail_distance_body_lengths);
     {
         /* self-contact: how far the written body passes through itself (sim_skeleton_overlap
          * with the body's own radius), and what the contact stage did */
@@ -244,40 +243,40 @@ static void write_summary(FILE *f, const scene *sc, const sim_model *m, const si
         long csteps, rewinds;
         double cap;
         sim_state_contacts(st, &last, &csteps, &rewinds, &cap);
-        cli_json_key(g, "max_overlap_um"); cli_json_num(g, k->max_overlap_um);
-        cli_json_key(g, "max_overlap_fraction"); cli_json_num(g, k->max_overlap_um / (2.0 * sd->body.radius_um));
-        cli_json_key(g, "max_overlap_t_s"); cli_json_num(g, k->max_overlap_t_s);
-        cli_json_key(g, "contact_enabled"); cli_json_num(g, sd->contact.enabled);
-        cli_json_key(g, "contact_steps"); cli_json_num(g, (double)csteps);
-        cli_json_key(g, "contact_rewinds"); cli_json_num(g, (double)rewinds);
+        wc_json_key(g, "max_overlap_um"); wc_json_num(g, k->max_overlap_um);
+        wc_json_key(g, "max_overlap_fraction"); wc_json_num(g, k->max_overlap_um / (2.0 * sd->body.radius_um));
+        wc_json_key(g, "max_overlap_t_s"); wc_json_num(g, k->max_overlap_t_s);
+        wc_json_key(g, "contact_enabled"); wc_json_num(g, sd->contact.enabled);
+        wc_json_key(g, "contact_steps"); wc_json_num(g, (double)csteps);
+        wc_json_key(g, "contact_rewinds"); wc_json_num(g, (double)rewinds);
     }
-    cli_json_key(g, "path_length_um"); cli_json_num(g, k->path_length_um);
-    cli_json_key(g, "body_length_um"); cli_json_num(g, k->length_um);
+    wc_json_key(g, "path_length_um"); wc_json_num(g, k->path_length_um);
+    wc_json_key(g, "body_length_um"); wc_json_num(g, k->length_um);
     double se, pw, pmax;
     sim_state_health_max(st, &se, &pw);
     sim_model_limits(m, &pmax, NULL);
-    cli_json_key(g, "max_shape_error_per_L"); cli_json_num(g, se);
-    cli_json_key(g, "max_drag_power_W"); cli_json_num(g, pw);
-    cli_json_key(g, "drag_power_limit_W"); cli_json_num(g, pmax);
-    cli_json_key(g, "timeline");
-    yajl_gen_array_open(g);
+    wc_json_key(g, "max_shape_error_per_L"); wc_json_num(g, se);
+    wc_json_key(g, "max_drag_power_W"); wc_json_num(g, pw);
+    wc_json_key(g, "drag_power_limit_W"); wc_json_num(g, pmax);
+    wc_json_key(g, "timeline");
+    wc_json_arr(g);
     for (int i = 0; i < nd->nevents; i++) {
-        yajl_gen_map_open(g);
-        cli_json_key(g, "start_s"); cli_json_num(g, nd->events[i].start_s);
-        cli_json_key(g, "behaviour"); cli_json_str(g, neuro_behaviour_name(nd->events[i].behaviour));
-        yajl_gen_map_close(g);
+        wc_json_obj(g);
+        wc_json_key(g, "start_s"); wc_json_num(g, nd->events[i].start_s);
+        wc_json_key(g, "behaviour"); wc_json_str(g, neuro_behaviour_name(nd->events[i].behaviour));
+        wc_json_obj_end(g);
     }
-    yajl_gen_array_close(g);
-    cli_json_key(g, "settings");
-    if (!settings || cli_json_embed(g, settings)) { /* embed emits null on failure */ }
-    yajl_gen_map_close(g);
-    cli_json_finish(g, f);
+    wc_json_arr_end(g);
+    wc_json_key(g, "settings");
+    wc_json_embed(g, settings); /* null when missing or damaged */
+    wc_json_obj_end(g);
+    cli_json_close(&cj, f);
 }
 
 /* The movie of the run just simulated, from memory (as `wormcrawl render` draws a scene). */
 static int write_movie(const scene *sc, const scene_result *res, const char *path, const int size[2]) {
     char err[1024] = "", title[160];
-    snprintf(title, sizeof title, "simulated: %s", sc->name[0] ? sc->name : cli_basename(sc->path));
+    snprintf(title, sizeof title, "simulated: %s", sc->name[0] ? sc->name : wc_path_base(sc->path));
     movie_def d = movie_default_def();
     if (size[0] > 0) {
         d.width = size[0];

@@ -10,8 +10,8 @@
 #include <omp.h>
 
 #include "batch/batch.h"
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "scenes/scene.h"
 #include "sim/sim.h"
 

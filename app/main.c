@@ -6,13 +6,13 @@
 #include <malloc.h>
 #endif
 
-#include "commands.h"
+#include "app/commands_priv.h"
 #include "wormcrawl.h"
 
 int cmd_run(int argc, char **argv);     /* simulate a scene (app/cmd_run.c) */
 int cmd_compare(int argc, char **argv); /* kinematic measures of two recordings (app/cmd_compare.c) */
 
-/* The subcommands (one file each: app/cmd_<name>.c, declared in commands.h). One row each; the
+/* The subcommands (one file each: app/cmd_<name>.c, declared in commands_priv.h). One row each; the
  * {NULL} row ends the table. */
 static const wc_command k_commands[] = {
     {"predict", cmd_predict, "predict a worm's path from its postures (resistive force theory)"},

@@ -26,6 +26,8 @@ typedef enum {
     IO_HOLDS_CENTROID = 1, /* one point per frame (centroid-only tracker) */
     IO_HOLDS_PERIMETER = 2 /* only an outline (no midline): x/y hold the centroid if given */
 } io_holds;
+/* "skeleton", "centroid", "perimeter" (as `wormcrawl info` and the Python package name them). */
+const char *io_holds_name(io_holds h);
 
 /* One tracked animal. Arrays are frame-major: point p of frame f is x[f*npts + p]. */
 typedef struct io_worm {

@@ -25,6 +25,15 @@ void io_csv_num(FILE *f, double v) {
     if (isfinite(v)) fprintf(f, "%.10g", v);
 }
 
+const char *io_holds_name(io_holds h) {
+    switch (h) {
+    case IO_HOLDS_SKELETON: return "skeleton";
+    case IO_HOLDS_CENTROID: return "centroid";
+    case IO_HOLDS_PERIMETER: return "perimeter";
+    }
+    return "unknown";
+}
+
 int io_recording_keep_worm(io_recording *rec, int k) {
     if (!rec || k < 0 || k >= rec->nworms) return WC_EARG;
     for (int i = 0; i < rec->nworms; i++) {

@@ -10,14 +10,6 @@
 
 #include "plot/plot.h"
 
-static const char *holds_name(io_holds h) {
-    switch (h) {
-    case IO_HOLDS_SKELETON: return "skeleton";
-    case IO_HOLDS_CENTROID: return "centroid";
-    case IO_HOLDS_PERIMETER: return "perimeter";
-    }
-    return "unknown";
-}
 
 int predict_read(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     io_read_def d = def ? *def : io_read_default_def();
@@ -44,7 +36,7 @@ int predict_track(const char *path, const io_worm *w, const rft_preproc_def *pde
     memset(tr, 0, sizeof *tr);
     if (w->holds != IO_HOLDS_SKELETON || w->npts < 2) {
         snprintf(err, errlen, "%s: worm %s: holds %s data only, no skeletons to predict from", path, w->id,
-                 holds_name(w->holds));
+                 io_holds_name(w->holds));
         return WC_EVALUE;
     }
     rft_preproc_def pd = pdef ? *pdef : rft_preproc_default_def();

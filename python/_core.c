@@ -94,10 +94,6 @@ static int put_s(PyObject *d, const char *key, const char *s) { return put(d, ke
 
 /* ---- read ---------------------------------------------------------------------------------- */
 
-static const char *holds_name(io_holds h) {
-    return h == IO_HOLDS_CENTROID ? "centroid" : h == IO_HOLDS_PERIMETER ? "perimeter" : "skeleton";
-}
-
 PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None) -> (info: dict, worms: list[dict])\n\n"
                        "Low level: io_read() without copies; use wormcrawl.read().");
 static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
@@ -164,7 +160,7 @@ static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
             put(d, "cx", view(w->cx, NPY_DOUBLE, nf, 0, owner)) ||
             put(d, "cy", view(w->cy, NPY_DOUBLE, nf, 0, owner)) || put_f(d, "fps", w->fps) ||
             put_f(d, "length_um", w->length_um) || put_b(d, "posture_only", w->posture_only) ||
-            put_s(d, "holds", holds_name(w->holds)) || put_b(d, "has_perimeter", w->has_perimeter) ||
+            put_s(d, "holds", io_holds_name(w->holds)) || put_b(d, "has_perimeter", w->has_perimeter) ||
             put_s(d, "head", w->head) || put_s(d, "ventral", w->ventral))
             goto fail;
     }

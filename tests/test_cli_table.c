@@ -12,7 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "../app/cli_table.h"
+#include "app/cli_table_priv.h"
 
 typedef struct topts {
     const char *out, *name;

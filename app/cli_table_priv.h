@@ -1,4 +1,4 @@
-/* cli_table.h — declarative command lines: one table per subcommand drives parsing, `--help`,
+/* cli_table_priv.h — declarative command lines: one table per subcommand drives parsing, `--help`,
  * validation and which options take a value, as scenes/scene.c's key table does for scene keys.
  *
  * A command is a cli_cmd: its usage line, description, positional arguments and a table of

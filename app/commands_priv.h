@@ -1,4 +1,4 @@
-/* commands.h — the CLI's subcommands. Each lives in app/cmd_<name>.c and returns the exit code
+/* commands_priv.h — the CLI's subcommands. Each lives in app/cmd_<name>.c and returns the exit code
  * (0 ok, 1 runtime error such as bad input data, 2 usage error). Add a subcommand by declaring it
  * here and adding one row to the table in main.c. */
 #ifndef WC_APP_COMMANDS_H

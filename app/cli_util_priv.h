@@ -1,5 +1,5 @@
-/* cli_util.h — helpers shared by the subcommands: the common RFT options, reading a worm,
- * JSON output through yajl_gen, CSV quoting and wall-clock timing. Exit codes follow commands.h:
+/* cli_util_priv.h — helpers shared by the subcommands: the common RFT options, reading a worm,
+ * JSON documents through base's writer. Exit codes follow commands_priv.h:
  * 0 ok, 1 runtime error (bad input data, unwritable output), 2 usage error. */
 #ifndef WC_APP_CLI_UTIL_H
 #define WC_APP_CLI_UTIL_H
@@ -9,9 +9,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
-#include <yajl/yajl_gen.h>
-
-#include "cli_table.h"
+#include "app/cli_table_priv.h"
+#include "base/base.h"
 #include "io/io.h"
 #include "rft/rft.h"
 #include "wormcrawl.h"
@@ -30,7 +29,7 @@ typedef struct cli_rft_opts {
 
 /* Defaults: all frames, 1 s gap limit, Brent, body frame only for posture-only input. */
 cli_rft_opts cli_rft_opts_default(void);
-/* Table rows of the common RFT options (cli_table.h) for a cli_rft_opts at offset OFF in a
+/* Table rows of the common RFT options (cli_table_priv.h) for a cli_rft_opts at offset OFF in a
  * command's options struct, with the command's own help text H. */
 extern const int cli_fit_methods[2];
 #define CLI_ROW_WORM(OFF, H) \
@@ -54,42 +53,20 @@ extern const int cli_fit_methods[2];
 
 /* io_read with the options' worm / frame limit / basis. Returns WC_OK or a WC_E* status, err filled. */
 int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen);
-/* Name of io_holds: "skeleton", "centroid", "perimeter". */
-const char *cli_holds_name(io_holds h);
-/* Preprocess a worm's skeletons for RFT with the options' gap limit. Checks that the worm holds
- * skeletons. Returns 0 or -1 with a one-line "FILE: worm ID: what" message in err. */
-int cli_worm_track(const char *path, const io_worm *w, const cli_rft_opts *o, rft_track *tr,
-                   char *err, size_t errlen);
 
-/* ---- JSON ---------------------------------------------------------------------------- */
+/* ---- JSON on stdout ------------------------------------------------------------------ */
 
-/* A generator writing compactly into memory (validate UTF-8 off; caller frees). */
-yajl_gen cli_json_new(void);
-/* Emit a string key (NUL-terminated). */
-void cli_json_key(yajl_gen g, const char *key);
-/* Emit a string value; NULL emits null. */
-void cli_json_str(yajl_gen g, const char *s);
-/* Emit a number with round-trip precision ("%.17g"); NaN and +-Inf emit null. */
-void cli_json_num(yajl_gen g, double v);
-/* Emit an integer. */
-void cli_json_int(yajl_gen g, long long v);
-/* Emit a boolean. */
-void cli_json_bool(yajl_gen g, int v);
-/* Re-emit an existing JSON text (e.g. a file's metadata) as a value; emits null and returns -1
- * when it does not parse. */
-int cli_json_embed(yajl_gen g, const char *json);
-/* Write the generated text plus a newline to f and free the generator; 0 on success. */
-int cli_json_finish(yajl_gen g, FILE *f);
-
-/* ---- misc ---------------------------------------------------------------------------- */
-
-/* Write a CSV field, quoted (RFC 4180) when it holds a comma, quote or newline. */
-void cli_csv_field(FILE *f, const char *s);
-/* Write a number as a CSV field ("%.10g"); NaN/Inf give an empty field. */
-void cli_csv_num(FILE *f, double v);
-/* Monotonic wall clock, s. */
-double cli_now(void);
-/* The last path component of a path (pointer into it). */
-const char *cli_basename(const char *path);
+/* A command's JSON document: base's one writer (wc_json) into memory, printed whole at the end
+ * (so a command that fails half-way prints no half document). */
+typedef struct cli_json {
+    wc_json j;
+    wc_buf b;
+} cli_json;
+/* Start a document; returns the writer to emit into. */
+wc_json *cli_json_open(cli_json *c);
+/* The text plus a newline to f, and free; 0, or -1 (misuse or a write error). */
+int cli_json_close(cli_json *c, FILE *f);
+/* The text itself (malloc'd), or NULL (misuse or out of memory); frees the rest. */
+char *cli_json_take(cli_json *c);
 
 #endif
