@@ -182,13 +182,24 @@ static void fit_text(cairo_t *cr, char *s, double size, int bold, double max_w) 
     }
 }
 
-static void draw(cairo_t *cr, const plot_fig *fig) {
-    const double W = fig->width, H = fig->height;
-    const double sc = fmin(W, H) / 700.0; /* sizes are specified for a 700-px figure */
+/* ---- the figure, part by part: titles, plot area and scale, data, legend, scale bar ---- */
+
+/* Where things go: the plot area, the text sizes, the legend's and scale bar's boxes and corners
+ * (0..3 = TL, TR, BL, BR). */
+typedef struct layout {
+    double sc, m, ax, ay, aw, ah;
+    double fs, row, sample, lpad;
+    double legw, legh, barw, barh, bar_um, bar_px;
+    char barlab[64];
+    double cx[4], cy[4];
+    int legc, barc;
+} layout;
+
+/* White page, title and subtitle; returns the top of the plot area. */
+static double draw_titles(cairo_t *cr, const plot_fig *fig, double sc) {
+    const double W = fig->width;
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
-
-    /* title block */
     double top = 14 * sc;
     char buf[512];
     if (fig->title) {
@@ -203,20 +214,18 @@ static void draw(cairo_t *cr, const plot_fig *fig) {
         draw_text(cr, buf, 14 * sc, top + 14 * sc, 12.5 * sc, 0, 0.35);
         top += 20 * sc;
     }
-    top += 8 * sc;
+    return top + 8 * sc;
+}
 
-    /* plot area */
-    const double m = 14 * sc;
-    double ax = m, ay = top, aw = W - 2 * m, ah = H - top - m;
-    if (aw < 10) aw = 10;
-    if (ah < 10) ah = 10;
+/* The plot area's frame, and the transform that fits every line and skeleton into it. */
+static void plot_area(cairo_t *cr, const plot_fig *fig, layout *L, xform *t) {
+    const double sc = L->sc;
     cairo_set_source_rgb(cr, 0.985, 0.985, 0.975);
-    cairo_rectangle(cr, ax, ay, aw, ah);
+    cairo_rectangle(cr, L->ax, L->ay, L->aw, L->ah);
     cairo_fill_preserve(cr);
     cairo_set_source_rgb(cr, 0.8, 0.8, 0.8);
     cairo_set_line_width(cr, 1.0 * sc);
     cairo_stroke(cr);
-
     bbox b = {0, 0, 0, 0, 0};
     for (int k = 0; k < fig->nlines; k++)
         for (int i = 0; i < fig->lines[k].n; i++) bbox_add(&b, fig->lines[k].x[i], fig->lines[k].y[i]);
@@ -227,47 +236,53 @@ static void draw(cairo_t *cr, const plot_fig *fig) {
     double span = fmax(fmax(xr, yr), 100.0);
     if (xr < 0.05 * span) xr = 0.05 * span;
     if (yr < 0.05 * span) yr = 0.05 * span;
-    xform t;
     const double pad = 0.07;
-    t.s = fmin(aw * (1 - 2 * pad) / xr, ah * (1 - 2 * pad) / yr);
-    t.xc = 0.5 * (b.x0 + b.x1);
-    t.yc = 0.5 * (b.y0 + b.y1);
-    t.pcx = ax + 0.5 * aw;
-    t.pcy = ay + 0.5 * ah;
+    t->s = fmin(L->aw * (1 - 2 * pad) / xr, L->ah * (1 - 2 * pad) / yr);
+    t->xc = 0.5 * (b.x0 + b.x1);
+    t->yc = 0.5 * (b.y0 + b.y1);
+    t->pcx = L->ax + 0.5 * L->aw;
+    t->pcy = L->ay + 0.5 * L->ah;
+}
 
+/* A head: orange disc, dark rim. */
+static void head_disc(cairo_t *cr, double x, double y, double sc) {
+    cairo_arc(cr, x, y, 5.0 * sc, 0, 2 * PLOT_PI);
+    cairo_set_source_rgb(cr, 0.9, 0.55, 0.0);
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
+    cairo_set_line_width(cr, 1.2 * sc);
+    cairo_stroke(cr);
+}
+
+/* Faint snapshots, then the paths, then the bold first snapshot with its head, then each path's
+ * start marker; clipped to the plot area. */
+static void draw_data(cairo_t *cr, const plot_fig *fig, const layout *L, const xform *t) {
+    const double sc = L->sc;
     cairo_save(cr);
-    cairo_rectangle(cr, ax, ay, aw, ah);
+    cairo_rectangle(cr, L->ax, L->ay, L->aw, L->ah);
     cairo_clip(cr);
-
-    /* faint snapshots, then the paths, then the bold first snapshot with its head */
     if (fig->skel_x && fig->skel_npts > 1) {
         cairo_set_source_rgba(cr, 0.45, 0.45, 0.45, 0.45);
         for (int k = 1; k < fig->nskel; k++)
-            stroke_skeleton(cr, &t, fig->skel_x + (size_t)k * fig->skel_npts,
-                            fig->skel_y + (size_t)k * fig->skel_npts, fig->skel_npts, 3.0 * sc);
+            stroke_skeleton(cr, t, fig->skel_x + (size_t)k * fig->skel_npts, fig->skel_y + (size_t)k * fig->skel_npts,
+                            fig->skel_npts, 3.0 * sc);
     }
-    for (int k = 0; k < fig->nlines; k++) stroke_line(cr, &t, &fig->lines[k], sc);
+    for (int k = 0; k < fig->nlines; k++) stroke_line(cr, t, &fig->lines[k], sc);
     if (fig->skel_x && fig->skel_npts > 1 && fig->nskel > 0) {
         cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
-        stroke_skeleton(cr, &t, fig->skel_x, fig->skel_y, fig->skel_npts, 4.0 * sc);
+        stroke_skeleton(cr, t, fig->skel_x, fig->skel_y, fig->skel_npts, 4.0 * sc);
         double hx, hy;
         if (isfinite(fig->skel_x[0]) && isfinite(fig->skel_y[0])) {
-            to_px(&t, fig->skel_x[0], fig->skel_y[0], &hx, &hy);
-            cairo_arc(cr, hx, hy, 5.0 * sc, 0, 2 * PLOT_PI);
-            cairo_set_source_rgb(cr, 0.9, 0.55, 0.0);
-            cairo_fill_preserve(cr);
-            cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
-            cairo_set_line_width(cr, 1.2 * sc);
-            cairo_stroke(cr);
+            to_px(t, fig->skel_x[0], fig->skel_y[0], &hx, &hy);
+            head_disc(cr, hx, hy, sc);
         }
     }
-    /* start marker of each path */
     for (int k = 0; k < fig->nlines; k++) {
         const plot_line *l = &fig->lines[k];
         for (int i = 0; i < l->n; i++) {
             if (!isfinite(l->x[i]) || !isfinite(l->y[i])) continue;
             double px, py;
-            to_px(&t, l->x[i], l->y[i], &px, &py);
+            to_px(t, l->x[i], l->y[i], &px, &py);
             cairo_arc(cr, px, py, 3.2 * sc, 0, 2 * PLOT_PI);
             cairo_set_source_rgb(cr, 1, 1, 1);
             cairo_fill_preserve(cr);
@@ -278,55 +293,67 @@ static void draw(cairo_t *cr, const plot_fig *fig) {
         }
     }
     cairo_restore(cr);
+}
 
-    /* legend: size first, then the emptiest corner */
-    const double fs = 13 * sc, row = 20 * sc, sample = 34 * sc, lpad = 9 * sc;
+/* The legend's and the scale bar's sizes, then their corners: the legend in the emptiest one,
+ * the bar in the emptiest of the others (bottom-right on ties). */
+static void place_boxes(cairo_t *cr, const plot_fig *fig, layout *L, const xform *t) {
+    const double sc = L->sc, m = L->m, ax = L->ax, ay = L->ay, aw = L->aw, ah = L->ah;
+    L->fs = 13 * sc;
+    L->row = 20 * sc;
+    L->sample = 34 * sc;
+    L->lpad = 9 * sc;
     int nrows = fig->nlines + (fig->skel_label ? 1 : 0);
     double lw = 0;
     for (int k = 0; k < fig->nlines; k++)
-        lw = fmax(lw, text_width(cr, fig->lines[k].label ? fig->lines[k].label : "", fs, 0));
-    if (fig->skel_label) lw = fmax(lw, text_width(cr, fig->skel_label, fs, 0));
-    double legw = lpad * 3 + sample + lw, legh = lpad * 2 + row * nrows - 4 * sc;
-    if (legw > aw - 2 * m) legw = aw - 2 * m;
-
-    /* scale bar */
-    double bar_um = plot_scale_bar_um(aw / t.s);
-    double bar_px = bar_um * t.s;
-    char barlab[64];
-    if (bar_um >= 1000)
-        snprintf(barlab, sizeof barlab, "%g mm", bar_um / 1000);
+        lw = fmax(lw, text_width(cr, fig->lines[k].label ? fig->lines[k].label : "", L->fs, 0));
+    if (fig->skel_label) lw = fmax(lw, text_width(cr, fig->skel_label, L->fs, 0));
+    L->legw = L->lpad * 3 + L->sample + lw;
+    L->legh = L->lpad * 2 + L->row * nrows - 4 * sc;
+    if (L->legw > aw - 2 * m) L->legw = aw - 2 * m;
+    L->bar_um = plot_scale_bar_um(aw / t->s);
+    L->bar_px = L->bar_um * t->s;
+    if (L->bar_um >= 1000)
+        snprintf(L->barlab, sizeof L->barlab, "%g mm", L->bar_um / 1000);
     else
-        snprintf(barlab, sizeof barlab, "%g \xc2\xb5m", bar_um);
-    double barw = fmax(bar_px, text_width(cr, barlab, fs, 0)) + 2 * lpad;
-    double barh = 30 * sc + lpad;
-
-    double cx[4] = {ax + m, ax + aw - m, ax + m, ax + aw - m}; /* TL, TR, BL, BR anchors */
-    double cy[4] = {ay + m, ay + m, ay + ah - m, ay + ah - m};
-    int legc = 0, best = -1;
+        snprintf(L->barlab, sizeof L->barlab, "%g \xc2\xb5m", L->bar_um);
+    L->barw = fmax(L->bar_px, text_width(cr, L->barlab, L->fs, 0)) + 2 * L->lpad;
+    L->barh = 30 * sc + L->lpad;
+    const double cx[4] = {ax + m, ax + aw - m, ax + m, ax + aw - m}; /* TL, TR, BL, BR anchors */
+    const double cy[4] = {ay + m, ay + m, ay + ah - m, ay + ah - m};
+    memcpy(L->cx, cx, sizeof cx);
+    memcpy(L->cy, cy, sizeof cy);
+    int best = -1;
+    L->legc = 0;
     for (int c = 0; c < 4; c++) {
-        double rx = (c & 1) ? cx[c] - legw : cx[c], ry = (c & 2) ? cy[c] - legh : cy[c];
-        int occ = occupancy(fig, &t, rx, ry, legw, legh);
+        double rx = (c & 1) ? cx[c] - L->legw : cx[c], ry = (c & 2) ? cy[c] - L->legh : cy[c];
+        int occ = occupancy(fig, t, rx, ry, L->legw, L->legh);
         if (best < 0 || occ < best) {
             best = occ;
-            legc = c;
+            L->legc = c;
         }
     }
-    int barc = -1;
+    L->barc = -1;
     best = -1;
     for (int c = 0; c < 4; c++) {
-        if (c == legc) continue;
-        double rx = (c & 1) ? cx[c] - barw : cx[c], ry = (c & 2) ? cy[c] - barh : cy[c];
-        int occ = occupancy(fig, &t, rx, ry, barw, barh);
+        if (c == L->legc) continue;
+        double rx = (c & 1) ? cx[c] - L->barw : cx[c], ry = (c & 2) ? cy[c] - L->barh : cy[c];
+        int occ = occupancy(fig, t, rx, ry, L->barw, L->barh);
         /* prefer the bottom-right corner on ties: the usual place for a scale bar */
         if (best < 0 || occ < best || (occ == best && c == 3)) {
             best = occ;
-            barc = c;
+            L->barc = c;
         }
     }
+}
 
-    double lx = (legc & 1) ? cx[legc] - legw : cx[legc];
-    double ly = (legc & 2) ? cy[legc] - legh : cy[legc];
-    cairo_rectangle(cr, lx, ly, legw, legh);
+/* The legend box: a sample and a label per line, and the skeleton's. */
+static void draw_legend(cairo_t *cr, const plot_fig *fig, const layout *L) {
+    const double sc = L->sc, fs = L->fs, row = L->row, sample = L->sample, lpad = L->lpad, legw = L->legw;
+    char buf[512];
+    double lx = (L->legc & 1) ? L->cx[L->legc] - legw : L->cx[L->legc];
+    double ly = (L->legc & 2) ? L->cy[L->legc] - L->legh : L->cy[L->legc];
+    cairo_rectangle(cr, lx, ly, legw, L->legh);
     cairo_set_source_rgba(cr, 1, 1, 1, 0.88);
     cairo_fill_preserve(cr);
     cairo_set_source_rgb(cr, 0.75, 0.75, 0.75);
@@ -353,33 +380,52 @@ static void draw(cairo_t *cr, const plot_fig *fig) {
         cairo_set_line_width(cr, 4.0 * sc);
         cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
         cairo_move_to(cr, lx + lpad + 2 * sc, yy);
-        cairo_curve_to(cr, lx + lpad + 0.35 * sample, yy - 6 * sc, lx + lpad + 0.65 * sample,
-                       yy + 6 * sc, lx + lpad + sample - 6 * sc, yy);
+        cairo_curve_to(cr, lx + lpad + 0.35 * sample, yy - 6 * sc, lx + lpad + 0.65 * sample, yy + 6 * sc,
+                       lx + lpad + sample - 6 * sc, yy);
         cairo_stroke(cr);
-        cairo_arc(cr, lx + lpad + sample - 6 * sc, yy, 5.0 * sc, 0, 2 * PLOT_PI);
-        cairo_set_source_rgb(cr, 0.9, 0.55, 0.0);
-        cairo_fill_preserve(cr);
-        cairo_set_source_rgb(cr, 0.2, 0.2, 0.2);
-        cairo_set_line_width(cr, 1.2 * sc);
-        cairo_stroke(cr);
+        head_disc(cr, lx + lpad + sample - 6 * sc, yy, sc);
         snprintf(buf, sizeof buf, "%s", fig->skel_label);
         fit_text(cr, buf, fs, 0, legw - 3 * lpad - sample);
         draw_text(cr, buf, lx + 2 * lpad + sample, yy + 0.36 * fs, fs, 0, 0.1);
     }
+}
 
-    /* scale bar */
-    double bx = (barc & 1) ? cx[barc] - barw : cx[barc];
-    double by = (barc & 2) ? cy[barc] - barh : cy[barc];
+/* The scale bar and its label. */
+static void draw_scale_bar(cairo_t *cr, const layout *L) {
+    const double sc = L->sc, barw = L->barw, barh = L->barh, lpad = L->lpad;
+    double bx = (L->barc & 1) ? L->cx[L->barc] - barw : L->cx[L->barc];
+    double by = (L->barc & 2) ? L->cy[L->barc] - barh : L->cy[L->barc];
     double bar_y = by + barh - lpad;
-    double bar_x0 = bx + 0.5 * (barw - bar_px);
+    double bar_x0 = bx + 0.5 * (barw - L->bar_px);
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
     cairo_set_line_width(cr, 4.0 * sc);
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
     cairo_move_to(cr, bar_x0, bar_y);
-    cairo_line_to(cr, bar_x0 + bar_px, bar_y);
+    cairo_line_to(cr, bar_x0 + L->bar_px, bar_y);
     cairo_stroke(cr);
-    double tw = text_width(cr, barlab, fs, 0);
-    draw_text(cr, barlab, bx + 0.5 * (barw - tw), bar_y - 8 * sc, fs, 0, 0.1);
+    double tw = text_width(cr, L->barlab, L->fs, 0);
+    draw_text(cr, L->barlab, bx + 0.5 * (barw - tw), bar_y - 8 * sc, L->fs, 0, 0.1);
+}
+
+static void draw(cairo_t *cr, const plot_fig *fig) {
+    const double W = fig->width, H = fig->height;
+    layout L;
+    memset(&L, 0, sizeof L);
+    L.sc = fmin(W, H) / 700.0; /* sizes are specified for a 700-px figure */
+    double top = draw_titles(cr, fig, L.sc);
+    L.m = 14 * L.sc;
+    L.ax = L.m;
+    L.ay = top;
+    L.aw = W - 2 * L.m;
+    L.ah = H - top - L.m;
+    if (L.aw < 10) L.aw = 10;
+    if (L.ah < 10) L.ah = 10;
+    xform t;
+    plot_area(cr, fig, &L, &t);
+    draw_data(cr, fig, &L, &t);
+    place_boxes(cr, fig, &L, &t);
+    draw_legend(cr, fig, &L);
+    draw_scale_bar(cr, &L);
 }
 
 int plot_write_png(const plot_fig *fig, FILE *f, char *err, size_t errlen) {
