@@ -8,7 +8,6 @@
 #include <strings.h>
 #include <unistd.h>
 
-
 #include <omp.h>
 
 #include "batch/batch.h"
@@ -34,9 +33,11 @@ static const cli_opt k_opts[] = {
     CLI_ROW_FIT_METHOD(F(r)),
     {"--estimator", NULL, "E", CLI_CHOICE, F(robust), .choices = "reference|robust",
      .help = "reference (default: K of the reference objective) or robust:\n"
-             "also fit K on skeletons smoothed along the body and in time\n"
-             "(Savitzky-Golay, 9 points x 9 frames, quadratic), which tracking\n"
-             "noise biases far less; written as K_robust, diverged_robust"},
+             "also the noise-robust estimate (the force balance of every\n"
+             "frame, an instrument from other frames, the tracking noise\n"
+             "estimated from the data; README): K_robust (empty where the data\n"
+             "do not determine K to 10 %), K_robust_lo, K_robust_hi (its 95 %\n"
+             "interval), diverged_robust"},
     CLI_ROW_MAX_GAP(F(r), "a gap without skeletons longer than S seconds splits a\n"
                           "recording into separately fitted segments (default 1)"),
     CLI_ROW_FRAMES(F(r), "use only the first N frames (time points) of each file"),
@@ -45,6 +46,7 @@ static const cli_opt k_opts[] = {
     CLI_ROW_LAB_FRAME(F(r), "integrate it frame by frame in the lab frame\n"
                             "(default: body frame for posture-only input, else lab frame)"),
     CLI_ROW_BASIS(F(r), "eigenworm basis .mat for eigenworm input"),
+    CLI_ROWS_CALIB(F(r)),
     {"--shard", NULL, "K/N", CLI_CALL, F(shard), .fn = batch_shard_opt,
      .help = "fit only files i (0-based, in input order) with i mod N ==\n"
              "K mod N (K in 0..N: 0- and 1-based numbering both work); the\n"
@@ -56,9 +58,11 @@ static const cli_opt k_opts[] = {
              "and the options), e.g. after a killed run"},
     {"--strain-table", NULL, "FILE", CLI_STR, F(stable), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "write the per-strain summary as CSV (strain, n, median_K, K_25,\n"
-             "K_75, percent_diverged, failed), as the paper's Table S1"},
+             "K_75, percent_diverged, failed, unbounded, median_K_lo, median_K_hi),\n"
+             "as the paper's Table S1 with the fits' intervals"},
     {"--plot", NULL, "FILE.png", CLI_STR, F(plot), .flags = CLI_NONEMPTY, .expect = "file name",
-     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars"},
+     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars,\n"
+             "the median 95 % interval beside each"},
     {"--plot-distances", NULL, "F.png", CLI_STR, F(dplot), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "Fig.-2B-style plot: per recording, the distance travelled\n"
              "predicted at K = 7 and at no slip (K = 1e6) over that at the\n"
@@ -73,13 +77,19 @@ static const cli_cmd k_cmd = {
     "Fit the drag ratio K of linear resistive force theory to each recording (each worm of\n"
     "each file), files in parallel. An INPUT is a file (always used: a file that is not a\n"
     "recording gets an error row), a directory (searched recursively, in name order, for\n"
-    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries and other files are\n"
-    "skipped) or a quoted glob pattern such as 'data/*.wcon' (expanded in name order).\n"
+    ".wcon .zip .mat .hdf5 .h5 .csv .npy .json files; hidden entries, other files and the\n"
+    "files wormcrawl writes itself (run's path.csv and summary.json, the CSV tables of fit,\n"
+    "predict and sweep) are skipped, with a count on stderr) or a quoted glob pattern such as\n"
+    "'data/*.wcon' (expanded in name order).\n"
     "TABLE.csv gets one row per recording and worm, in input order, with columns\n"
-    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n"
-    "(diverged: 1 when no slip fits best; error: empty, or why that file failed), plus\n"
-    "K_robust,diverged_robust with --estimator robust. A summary per strain (n, median K and\n"
-    "its 25-75 % range over the non-diverged fits, % diverged) is printed on stdout.\n",
+    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,\n"
+    "  K_lo,K_hi\n"
+    "(diverged: 1 when no slip fits best; error: empty, or why that file failed; K_lo, K_hi:\n"
+    "K's 95 % interval, K_hi = inf when it has no upper bound, \"K > K_lo\", empty when the\n"
+    "recording is too short for one), plus K_robust,diverged_robust,K_robust_lo,K_robust_hi\n"
+    "with --estimator robust. A summary per strain (n, median K and its 25-75 % range over\n"
+    "the non-diverged fits, % diverged, how many intervals have no upper bound, the median\n"
+    "interval) is printed on stdout.\n",
     k_opts, CLI_NOPTS(k_opts),
     "Progress is shown on stderr when it is a terminal. The table is written atomically.\n"
     "Exit status: 0 all fitted, 1 some file failed (its row says why; the table is still\n"
@@ -200,9 +210,7 @@ int cmd_fit(int argc, char **argv) {
         return cli_usage_error(CMD, !fo.out ? "-o: the output table is required" : "--resume needs a table file, not '-'");
     }
     predict_fit_def d = predict_fit_default_def();
-    d.read.worm = fo.r.worm;
-    d.read.max_frames = fo.r.max_frames;
-    d.read.eigen_basis = fo.r.basis;
+    d.read = cli_read_def(&fo.r);
     d.max_gap_s = fo.r.max_gap_s;
     d.method = (rft_fit_method)fo.r.method;
     d.body_frame = fo.r.body_frame;
@@ -215,6 +223,9 @@ int cmd_fit(int argc, char **argv) {
         fprintf(stderr, "wormcrawl fit: out of memory\n");
         return CLI_EXIT_RUNTIME;
     }
+    if (files.skipped)
+        fprintf(stderr, "wormcrawl fit: skipped %d file%s wormcrawl wrote itself (e.g. %s)\n", files.skipped,
+                files.skipped == 1 ? "" : "s", files.skipped_first);
     if (files.n == 0) {
         fprintf(stderr, "wormcrawl fit: no recordings found in the inputs\n");
         batch_paths_free(&files);

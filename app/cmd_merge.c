@@ -20,7 +20,8 @@ typedef struct merge_opts {
 static const cli_opt k_opts[] = {
     {"--strain-table", NULL, "FILE", CLI_STR, offsetof(merge_opts, stable), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "fit tables: write the per-strain table (CSV: strain, n,\n"
-             "median_K, K_25, K_75, percent_diverged, failed)"},
+             "median_K, K_25, K_75, percent_diverged, failed, unbounded,\n"
+             "median_K_lo, median_K_hi)"},
     {"--plot", NULL, "FILE.png", CLI_STR, offsetof(merge_opts, plot), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "fit tables: Fig.-3A-style plot, strains ordered by median K"},
 };

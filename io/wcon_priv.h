@@ -19,7 +19,7 @@
 #include <sys/stat.h>
 #include <yajl/yajl_gen.h>
 #include <yajl/yajl_parse.h>
-#include <zip.h>
+#include "io/zip_api_priv.h" /* libzip through dlopen: read_zip opens it (io_zip_load) */
 
 #define WCON_CHUNK (64 * 1024)
 #define WCON_MAX_FILES 100000
@@ -204,6 +204,9 @@ typedef struct {
     int fast_failed;         /* it declined or stopped: read everything again with yajl */
     grow_hint hint;          /* reservations for the current source's points (dvec_reserve_hint) */
     size_t hint_bytes;       /* text of every source to come when known in advance (a zip's entries) */
+    char other_ids[256];     /* ids of worms skipped for def->worm, ", "-separated (for the message
+                                when the asked-for id is not there) */
+    int nother_ids;
 } reader;
 
 /* ---- per-file parse state ---------------------------------------------------------------- */

@@ -26,6 +26,7 @@ static predict_fit_row *add_row(predict_fit_row **rows, int *n) {
     memset(r, 0, sizeof *r);
     r->K = r->fit_error = r->obs_distance_um = r->pred_distance_um = r->K_robust = NAN;
     r->distance_k7_um = r->distance_noslip_um = NAN;
+    r->K_lo = r->K_hi = r->K_robust_lo = r->K_robust_hi = NAN;
     return r;
 }
 
@@ -70,6 +71,8 @@ static void fit_worm(const char *path, const io_recording *rec, const io_worm *w
     } else {
         r->frames = p.nrows;
         r->K = p.ratio;
+        r->K_lo = p.ratio_lo;
+        r->K_hi = p.ratio_hi;
         r->diverged = p.diverged;
         r->fit_error = p.fit_error;
         r->obs_distance_um = w->posture_only ? NAN : p.obs_distance_um;
@@ -82,6 +85,8 @@ static void fit_worm(const char *path, const io_recording *rec, const io_worm *w
             rft_fit_result rr;
             if (rft_fit_linear_robust(&tr, NULL, &d.fit, &rr) == WC_OK) {
                 r->K_robust = rr.value;
+                r->K_robust_lo = rr.lo;
+                r->K_robust_hi = rr.hi;
                 r->diverged_robust = rr.diverged;
             } else {
                 snprintf(r->err, sizeof r->err, "%s: worm %s: the robust fit failed", path, w->id);
@@ -131,14 +136,20 @@ int predict_fit_file(const char *path, const predict_fit_def *def, predict_fit_r
 
 const char *predict_fit_header(const predict_fit_def *d) {
     static const char *const h[4] = {
-        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n",
-        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_robust,"
-        "diverged_robust\n",
-        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,"
+        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_lo,K_hi\n",
+        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_lo,K_hi,"
+        "K_robust,diverged_robust,K_robust_lo,K_robust_hi\n",
+        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_lo,K_hi,"
         "pred_distance_K7_um,pred_distance_noslip_um\n",
-        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_robust,"
-        "diverged_robust,pred_distance_K7_um,pred_distance_noslip_um\n"};
+        "file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,K_lo,K_hi,"
+        "K_robust,diverged_robust,K_robust_lo,K_robust_hi,pred_distance_K7_um,pred_distance_noslip_um\n"};
     return h[(d->robust ? 1 : 0) + (d->distances ? 2 : 0)];
+}
+
+/* an interval bound as a CSV field: NaN empty, no bound "inf" */
+static void csv_bound(FILE *f, double v) {
+    if (isinf(v)) fputs(v > 0 ? "inf" : "-inf", f);
+    else io_csv_num(f, v);
 }
 
 int predict_fit_csv(const char *path, const predict_fit_row *rows, int nrows, const predict_fit_def *d, FILE *f) {
@@ -163,11 +174,19 @@ int predict_fit_csv(const char *path, const predict_fit_row *rows, int nrows, co
         }
         fputc(',', f);
         io_csv_field(f, r->err);
+        fputc(',', f);
+        csv_bound(f, r->K_lo);
+        fputc(',', f);
+        csv_bound(f, r->K_hi);
         if (d->robust) {
             fputc(',', f);
             io_csv_num(f, r->K_robust);
             fputc(',', f);
             if (ok) fprintf(f, "%d", r->diverged_robust);
+            fputc(',', f);
+            csv_bound(f, r->K_robust_lo);
+            fputc(',', f);
+            csv_bound(f, r->K_robust_hi);
         }
         if (d->distances) {
             fputc(',', f);

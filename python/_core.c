@@ -94,15 +94,17 @@ static int put_s(PyObject *d, const char *key, const char *s) { return put(d, ke
 
 /* ---- read ---------------------------------------------------------------------------------- */
 
-PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None) -> (info: dict, worms: list[dict])\n\n"
+PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None, fps=0, um_per_px=0, min_frames=0) -> "
+                       "(info: dict, worms: list[dict])\n\n"
                        "Low level: io_read() without copies; use wormcrawl.read().");
 static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
-    static char *kwlist[] = {"path", "worm", "max_frames", "basis", NULL};
+    static char *kwlist[] = {"path", "worm", "max_frames", "basis", "fps", "um_per_px", "min_frames", NULL};
     PyObject *path_obj = NULL;
     const char *worm = NULL, *basis = NULL;
-    int max_frames = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kw, "O&|ziz", kwlist, PyUnicode_FSConverter, &path_obj,
-                                     &worm, &max_frames, &basis))
+    int max_frames = 0, min_frames = 0;
+    double fps = 0, um_per_px = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kw, "O&|zizddi", kwlist, PyUnicode_FSConverter, &path_obj,
+                                     &worm, &max_frames, &basis, &fps, &um_per_px, &min_frames))
         return NULL;
     PyObject *result = NULL;
     const char *path = PyBytes_AS_STRING(path_obj);
@@ -119,6 +121,9 @@ static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
     def.worm = worm;
     def.max_frames = max_frames;
     def.eigen_basis = basis;
+    def.fps = fps;
+    def.um_per_px = um_per_px;
+    def.min_frames = min_frames;
     char err[1024] = "";
     int rc;
     Py_BEGIN_ALLOW_THREADS
@@ -245,7 +250,12 @@ static PyObject *py_predict(PyObject *self, PyObject *args, PyObject *kw) {
     int rc, rrc = WC_OK;
     rft_track tr;
     memset(&tr, 0, sizeof tr);
-    rft_fit_result rr = {NAN, NAN, 0, 0};
+    rft_fit_result rr;
+    memset(&rr, 0, sizeof rr);
+    rr.value = rr.error = rr.lo = rr.hi = NAN;
+    rft_robust_info ri;
+    memset(&ri, 0, sizeof ri);
+    ri.estimate = NAN;
     Py_BEGIN_ALLOW_THREADS
     rc = rft_preprocess(ta ? (const double *)PyArray_DATA(ta) : NULL, fps, PyArray_DATA(xa),
                         PyArray_DATA(ya), (int)nf, (int)np_, &pd, &tr, err, sizeof err);
@@ -254,7 +264,7 @@ static PyObject *py_predict(PyObject *self, PyObject *args, PyObject *kw) {
         rc = WC_EARG;
     }
     if (rc == WC_OK) rc = rft_predict(&tr, &def, posture_only, p, err, sizeof err);
-    if (rc == WC_OK && robust) rrc = rft_fit_linear_robust(&tr, NULL, &def.fit, &rr);
+    if (rc == WC_OK && robust) rrc = rft_fit_linear_robust_ex(&tr, NULL, &def.fit, &rr, &ri);
     Py_END_ALLOW_THREADS
     int nfilled = tr.nfilled, ndropped = tr.ndropped;
     double trlen = tr.length_um, dt = tr.dt_s;
@@ -296,7 +306,12 @@ static PyObject *py_predict(PyObject *self, PyObject *args, PyObject *kw) {
         !put_i(d, "frames_filled", nfilled) && !put_i(d, "frames_dropped", ndropped) &&
         !put_f(d, "length_um", trlen) && !put_f(d, "dt_s", dt) &&
         !put_f(d, "ratio_robust", robust ? rr.value : NAN) &&
-        !put_b(d, "diverged_robust", robust && rr.diverged)) {
+        !put_b(d, "diverged_robust", robust && rr.diverged) &&
+        !put_f(d, "ratio_lo", p->ratio_lo) && !put_f(d, "ratio_hi", p->ratio_hi) &&
+        !put_f(d, "phi_lo", p->phi_lo) && !put_f(d, "phi_hi", p->phi_hi) &&
+        !put_f(d, "undulation_period_s", p->period_s) && !put_i(d, "interval_blocks", p->nblocks) &&
+        !put_f(d, "ratio_robust_estimate", robust ? ri.estimate : NAN) &&
+        !put_f(d, "ratio_robust_lo", robust ? rr.lo : NAN) && !put_f(d, "ratio_robust_hi", robust ? rr.hi : NAN)) {
         result = d;
         d = NULL;
     }
