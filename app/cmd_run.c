@@ -147,6 +147,12 @@ static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_re
     w.holds = IO_HOLDS_SKELETON;
     snprintf(w.head, sizeof w.head, "L");
     snprintf(w.ventral, sizeof w.ventral, "CW");
+    /* widths (twice the body's radius at each point) give the file its contours */
+    size_t np = (size_t)r->npts, nw = (size_t)r->nframes * np;
+    w.width_um = malloc((nw ? nw : 1) * sizeof *w.width_um);
+    if (!w.width_um) return snprintf(err, errlen, "worm.wcon: out of memory"), -1;
+    sim_body_radius_profile(&sim_model_def(m)->body, r->npts, w.width_um);
+    for (size_t k = nw; k-- > 0;) w.width_um[k] = 2.0 * w.width_um[k % np];
     /* the metadata through a JSON writer: a scene name is any text (quotes included) */
     char protocol[512];
     snprintf(protocol, sizeof protocol,
@@ -173,12 +179,14 @@ static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_re
     char *meta = yajl_gen_get_buf(g, &jb, &jn) == yajl_gen_status_ok ? strndup((const char *)jb, jn) : NULL;
     yajl_gen_free(g);
     if (!meta) {
+        free(w.width_um);
         snprintf(err, errlen, "worm.wcon: out of memory");
         return -1;
     }
     rec.metadata_json = meta;
     int rc = io_write_wcon(&rec, wc_write_stdio, f, err, errlen);
     free(meta);
+    free(w.width_um);
     return rc == WC_OK ? 0 : -1;
 }
 

@@ -35,6 +35,9 @@ typedef struct io_worm {
     double *t;           /* [nframes] time, s (increasing); NaN never appears here */
     double *x, *y;       /* [nframes*npts] lab-frame position, um; NaN = no skeleton that frame */
     double *cx, *cy;     /* [nframes] centroid, um, when the file gives one (WCON cx/cy); else NULL */
+    double *width_um;    /* [nframes*npts] body width across the midline at each point, um, when
+                            known (simulated worms: twice the body radius); else NULL. The WCON
+                            writer derives contours from it (io_worm_contour) */
     double fps;          /* nominal frame rate, 1/s (from the file, else median 1/dt; NaN if 1 frame) */
     double length_um;    /* mean body length from the file, um; NaN if the file has none */
     int posture_only;    /* 1 when the file has no lab-frame path (eigenworms, kymograms) */
@@ -170,6 +173,13 @@ int io_read_csv(const char *path, const io_read_def *def, io_recording *rec, cha
 /* WCON from an in-memory buffer (no chunk following); name is used in messages. */
 int io_read_wcon_buffer(const char *name, const char *buf, size_t len, const io_read_def *def,
                         io_recording *rec, char *err, size_t errlen);
+
+/* The contour of frame f of a worm with widths (w->width_um): the midline offset by half the width
+ * along its normals, as WCON's point perimeter wants it: the head tip first, one side to the tail
+ * tip (index npts - 1, WCON's "ptail"), back along the other side, counterclockwise (x right, y
+ * up); 2 npts - 2 points into px, py (caller-sized). Returns the number of points, 0 when the
+ * frame has no skeleton or the worm no widths. */
+int io_worm_contour(const io_worm *w, int f, double *px, double *py);
 
 /* Free everything a reader allocated and zero the struct (safe on a zeroed struct). */
 void io_recording_free(io_recording *rec);

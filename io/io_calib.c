@@ -28,6 +28,7 @@ static void free_worm(io_worm *w) {
     free(w->y);
     free(w->cx);
     free(w->cy);
+    free(w->width_um);
 }
 
 int io_apply_read_def(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
@@ -89,6 +90,7 @@ int io_apply_read_def(const char *path, const io_read_def *def, io_recording *re
             scale(w->y, np, s);
             scale(w->cx, (size_t)w->nframes, s);
             scale(w->cy, (size_t)w->nframes, s);
+            scale(w->width_um, np, s);
             if (isfinite(w->length_um)) w->length_um *= s;
         }
         if (isfinite(rec->xy_to_um)) rec->xy_to_um *= s;

@@ -168,6 +168,7 @@ void io_recording_free(io_recording *rec) {
         free(w->y);
         free(w->cx);
         free(w->cy);
+        free(w->width_um);
     }
     free(rec->worms);
     free(rec->metadata_json);

@@ -51,6 +51,7 @@ static void free_worm(io_worm *w) {
     free(w->y);
     free(w->cx);
     free(w->cy);
+    free(w->width_um);
     memset(w, 0, sizeof *w);
 }
 
@@ -69,6 +70,9 @@ int io_recording_window(io_recording *rec, double from_s, double to_s, int max_f
                 memmove(w->y + (size_t)k * w->npts, w->y + (size_t)f * w->npts, sizeof(double) * (size_t)w->npts);
                 if (w->cx) w->cx[k] = w->cx[f];
                 if (w->cy) w->cy[k] = w->cy[f];
+                if (w->width_um)
+                    memmove(w->width_um + (size_t)k * w->npts, w->width_um + (size_t)f * w->npts,
+                            sizeof(double) * (size_t)w->npts);
             }
             k++;
         }

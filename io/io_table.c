@@ -35,6 +35,7 @@ int io_recording_keep_worm(io_recording *rec, int k) {
         free(w->y);
         free(w->cx);
         free(w->cy);
+        free(w->width_um);
     }
     if (k != 0) rec->worms[0] = rec->worms[k];
     rec->nworms = 1;
