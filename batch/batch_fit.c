@@ -40,6 +40,7 @@ uint64_t batch_fit_hash(const char *path, const predict_fit_def *d) {
                  d->read.min_frames);
     }
     uint64_t h = batch_hash_str(BATCH_HASH_INIT, opts);
+    h = batch_hash_str(h, "|rows with K_lo,K_hi; the WIV robust estimator"); /* the rows' format */
     if (d->distances) h = batch_hash_str(h, "|distances K=7,no slip");
     h = batch_hash_str(h, path);
     if (batch_hash_file(path, &h) != 0) h = batch_hash_str(h, "(unreadable)");

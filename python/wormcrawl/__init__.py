@@ -147,12 +147,16 @@ class Prediction:
     change, rad). Scalars: model, ratio (K, NaN for the power law), phi (NaN for the linear
     model), diverged (no slip fits best), fit_error, fit_evals, obs_distance_um,
     pred_distance_um, frames, segments, nonconverged, frames_filled, frames_dropped, length_um
-    (the normalising body length), dt_s. summary() gives the scalars as a dict."""
+    (the normalising body length), dt_s; ratio_lo, ratio_hi (phi_lo, phi_hi for the power law):
+    the fitted parameter's 95 % interval (NaN when it was given or the recording is too short;
+    hi = inf: no upper bound), undulation_period_s and interval_blocks (its calibration).
+    summary() gives the scalars as a dict."""
 
     _ARRAYS = ("frame", "segment", "t", "obs_x", "obs_y", "pred_x", "pred_y", "pred_theta")
     _SCALARS = ("model", "ratio", "phi", "diverged", "fit_error", "fit_evals", "obs_distance_um",
                 "pred_distance_um", "frames", "segments", "nonconverged", "frames_filled",
-                "frames_dropped", "length_um", "dt_s")
+                "frames_dropped", "length_um", "dt_s", "ratio_lo", "ratio_hi", "phi_lo", "phi_hi",
+                "undulation_period_s", "interval_blocks")
 
     def __init__(self, d):
         for k in self._ARRAYS + self._SCALARS:
@@ -297,11 +301,15 @@ def fit(data, *, worm=None, model="linear", method="brent", robust=False, max_ga
     """Fit the drag of one worm: K (model='linear') or the power-law scale phi (model='power').
 
     data, worm, frames, basis, method, max_gap, body_frame as in predict(). robust=True adds
-    K_robust: the reference objective on skeletons smoothed in time and along the body, which
-    tracking noise biases far less. Returns a dict: worm, K (NaN for the power law), phi (NaN
-    for the linear model), diverged (no slip fits best: K is the bracket's end), fit_error,
-    fit_evals, frames, segments, obs_distance_um, pred_distance_um, nonconverged, and with
-    robust=True K_robust, diverged_robust."""
+    K_robust: the noise-robust estimator (the force balance with an instrument from other frames,
+    the tracking noise estimated from the data; README), which is NaN when the data do not
+    determine K to 10 %, its 95 % interval K_robust_lo, K_robust_hi (hi = inf: "K > lo") and its
+    K_robust_estimate (given also when not resolved). Returns a dict: worm, K (NaN for the power
+    law), phi (NaN for the linear model), diverged (no slip fits best: K is the bracket's end),
+    K_lo, K_hi (phi_lo, phi_hi): the fitted parameter's 95 % interval (the objective's profile
+    calibrated by blocks of one undulation period; hi = inf: no upper bound; NaN: too short),
+    fit_error, fit_evals, frames, segments, obs_distance_um, pred_distance_um, nonconverged, and
+    with robust=True K_robust, K_robust_lo, K_robust_hi, K_robust_estimate, diverged_robust."""
     w = _one_worm(data, worm, frames, basis)
     if model not in ("linear", "power"):
         raise ValueError(f"model: expected 'linear' or 'power', got {model!r}")
@@ -311,11 +319,15 @@ def fit(data, *, worm=None, model="linear", method="brent", robust=False, max_ga
     d = _run(w, model=model, ratio="fit" if lin else 1.0, phi=1.0 if lin else "fit", method=method,
              max_gap=max_gap, body_frame=body_frame, robust=robust)
     out = {"worm": w.id, "K": d["ratio"], "phi": d["phi"], "diverged": d["diverged"],
+           "K_lo": d["ratio_lo"], "K_hi": d["ratio_hi"], "phi_lo": d["phi_lo"], "phi_hi": d["phi_hi"],
            "fit_error": d["fit_error"], "fit_evals": d["fit_evals"], "frames": d["frames"],
            "segments": d["segments"], "obs_distance_um": d["obs_distance_um"],
            "pred_distance_um": d["pred_distance_um"], "nonconverged": d["nonconverged"]}
     if robust:
         out["K_robust"] = d["ratio_robust"]
+        out["K_robust_lo"] = d["ratio_robust_lo"]
+        out["K_robust_hi"] = d["ratio_robust_hi"]
+        out["K_robust_estimate"] = d["ratio_robust_estimate"]
         out["diverged_robust"] = d["diverged_robust"]
     return out
 
