@@ -11,6 +11,8 @@
 
 #include "io/io.h"
 #include "plot/plot.h"
+#include "rft/rft.h"
+#include "sim/sim.h"
 #include "wormcrawl.h"
 
 static void one_line(char *s) {
@@ -221,9 +223,64 @@ static void series_label(const scene *base, const scene_grid *g, long first, cha
     }
 }
 
+/* Gait against viscosity (one swept key, drag.medium over liquids, e.g. scenes/gait-sweep.scene):
+ * frequency, wavelength and curvature amplitude with Fang-Yen et al. 2010's points (+-30 %).
+ * Returns 1 when it drew (or failed: *status), 0 when the sweep is not of that kind. */
+static int gait_plot(const char *path, const scene *base, const scene_grid *g, const long *tasks, int n, char **rows,
+                     int *status, char *err, size_t errlen) {
+    int km = scene_grid_find(g, "drag.medium");
+    if (km < 0 || g->ndims != 1 || n < 1) return 0;
+    plot_gait_point *pt = malloc(sizeof *pt * (size_t)n);
+    if (!pt) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        *status = -1;
+        return 1;
+    }
+    for (int j = 0; j < n; j++) {
+        rft_medium md;
+        /* one swept key: task i takes its value i */
+        if (tasks[j] < 0 || tasks[j] >= g->dims[km].nv ||
+            rft_medium_lookup(g->dims[km].v[tasks[j]], &md, NULL, 0) || md.kind != RFT_MEDIUM_LIQUID) {
+            free(pt);
+            return 0;
+        }
+        int failed;
+        double mv[5];
+        batch_sweep_measures(rows[j], mv, &failed);
+        pt[j].mu_mPa_s = md.viscosity_mPa_s;
+        pt[j].freq_hz = failed ? NAN : mv[2];
+        pt[j].wavelength_L = failed ? NAN : mv[3];
+        pt[j].curvature_per_L = failed || !(mv[3] > 0) ? NAN : 6.283185307179586 * mv[4] / mv[3];
+    }
+    const sim_gait_point *fy;
+    int nfy = sim_reference_fangyen2010(&fy);
+    plot_gait_point ref[16];
+    if (nfy > 16) nfy = 16;
+    for (int i = 0; i < nfy; i++)
+        ref[i] = (plot_gait_point){fy[i].viscosity_mPa_s, fy[i].frequency_hz, fy[i].wavelength_L, fy[i].curvature_per_L};
+    char title[256], e[512] = "";
+    snprintf(title, sizeof title, "wormcrawl sweep: %s - gait against viscosity", base->name);
+    io_atomic a;
+    *status = -1;
+    if (io_atomic_open(&a, path, e, sizeof e) != WC_OK) {
+        snprintf(err, errlen, "%s", e);
+    } else if (plot_gait_png(pt, n, ref, nfy, "Fang-Yen et al. 2010", 0.3, title, a.f, e, sizeof e) != 0) {
+        snprintf(err, errlen, "%s: %s", path, e);
+        io_atomic_abort(&a);
+    } else if (io_atomic_commit(&a, e, sizeof e) != WC_OK) {
+        snprintf(err, errlen, "%s", e);
+    } else {
+        *status = 0;
+    }
+    free(pt);
+    return 1;
+}
+
 int batch_sweep_plot(const char *path, const scene *base, const scene_grid *g, const long *tasks, int n,
                      char **rows, char *note, size_t notelen, char *err, size_t errlen) {
     if (note && notelen) note[0] = 0;
+    int gstatus = 0;
+    if (gait_plot(path, base, g, tasks, n, rows, &gstatus, err, errlen)) return gstatus;
     results r;
     double *sk = NULL;
     int status = -1;

@@ -64,8 +64,11 @@ def test_overrides_three_ways_and_determinism():
 def test_simulated_crawler_moves_like_the_theory_and_fits_back():
     """README's validation: slip within a few % of the travelling-sinusoid formula at the
     realised amplitude, and K fitted back from the postures near the simulated K."""
+    # the prescribed wave on the stiff body (forward.scene's own gait is proprioceptive and
+    # changes with K)
+    pin = {"proprio.enabled": 0, "body.stiffness_Nm2": 1e-13, "muscle.max_curvature_per_L": 20}
     for K in (10.0, 40.0):
-        s = wc.simulate("forward", ratio=K)
+        s = wc.simulate("forward", ratio=K, settings=pin)
         assert s.summary["mean_speed_um_s"] > 50 and s.summary["wave_direction"] == 1
         assert rel(s.summary["slip"], s.summary["analytic_slip"]) < 0.05, K
         f = wc.fit(s)
