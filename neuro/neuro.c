@@ -26,8 +26,9 @@
  * the muscles are given the new drive since then (exact for a drive constant between switches),
  * so the gait does not depend on the time step (tests/test_sim_numerics.c).
  * What it does (README.md "Simulated vs real worms"): with the default body (EI 1.5e-14 N m^2,
- * eta 1e-16 N m^2 s) 0.42 Hz, 0.69 L, 7.6 /L, 206 um/s on 2 % agar; 1.33 Hz, 1.67 L in buffer;
- * Fang-Yen et al. 2010's gait curve within ~33 % at every viscosity (gait-sweep.scene).
+ * eta 1e-16 N m^2 s) 0.48 Hz, 0.68 L, 7.6 /L, 230 um/s on 2 % agar; 1.56 Hz, 1.50 L, 3.2 /L in
+ * buffer; Fang-Yen et al. 2010's gait curve: frequency and wavelength within 23 % at every
+ * viscosity, curvature amplitude within 24 % except at 28 Pa s (-33 %) (gait-sweep.scene).
  * relax = 0 keeps the first model: a head relaxation unit, every other unit copying the sign of
  * the bend of the field_L in front of it (its frequency fell later than the worm's and its
  * amplitude trend was inverted).
@@ -91,8 +92,9 @@ neuro_def neuro_default_def(void) {
     d.muscle.compensate = 0;
     /* Proprioception (neuro.c): BBC's relaxation units with fields of 0.45 L behind each joint
      * (BBC: half the body), their neuromuscular gradient 0.7 -> 0.28 (drive at most 0.7 x
-     * 16 /L, proprio.tail_ratio 0.4); threshold 2 /L, head field 0.3 L and the drive's ramp
-     * 18 /L/s fitted to Fang-Yen et al. 2010's gait curve, the bias to CB4853's meander
+     * 16 /L; their gradient is proprio.tail_ratio 0.4, 0.32 here, fitted to the swimming
+     * wavelength); threshold 2 /L, head field 0.3 L and the drive's ramp 28 /L/s fitted to the
+     * swimming frequency and Fang-Yen et al. 2010's gait curve, the bias to CB4853's meander
      * (README.md). */
     d.proprio.enabled = 1;
     d.proprio.relax = 1;
@@ -101,8 +103,8 @@ neuro_def neuro_default_def(void) {
     d.proprio.head_field_L = 0.3;
     d.proprio.posterior_L = 0.45;
     d.proprio.amplitude_per_L = 11.2;
-    d.proprio.ramp_per_L_s = 18.0;
-    d.proprio.tail_ratio = 0.4;
+    d.proprio.ramp_per_L_s = 28.0;
+    d.proprio.tail_ratio = 0.32;
     d.proprio.noise = 0.0;
     d.proprio.bias_sd = 0.3;
     d.proprio.bias_tau_s = 10.0;

@@ -102,10 +102,10 @@ typedef struct neuro_proprio_def {
     double posterior_L;       /* relaxation units: field from the joint back (forward), L (0.45) */
     double amplitude_per_L;   /* largest drive of a unit, 1/L (11.2: 0.7 of the muscles' 16) */
     double ramp_per_L_s;      /* relaxation units: growth of the drive after a switch, 1/L/s
-                                 (18; 0 = a step) */
+                                 (28; 0 = a step) */
     double tail_ratio;        /* neuromuscular gradient: the drive (copying units) or its ramp
                                  rate (relaxation units) at the tail relative to the head, linear
-                                 in s (0.4: Boyle, Berri & Cohen 2012's 0.7 -> 0.28) */
+                                 in s (0.32; Boyle, Berri & Cohen 2012's 0.7 -> 0.28 is 0.4) */
     double noise;             /* SD of each unit's threshold as a fraction of threshold_per_L,
                                  drawn anew at every switch (0 = none, default) */
     double bias_sd;           /* a slowly wandering ventral / dorsal bias of every threshold
