@@ -169,49 +169,175 @@ typedef struct body_out {
  * the posture M halfway (interpolated): observed rigid motion (V, W_obs) and undulation of B - A
  * about M, the RFT rigid motion (V', W') solved on M; the rotation psi carrying the postures into
  * the lab advances by W' - W_obs, the centre of mass by R(psi at mid-step) V'. Second order. */
+/* body_segment's workspace for one piece of at most C frame intervals of N steps each. */
+typedef struct seg_ws {
+    int mid, linear, interp, N, C, np;
+    size_t P, maxsub;
+    double *SX, *SY, *MX, *MY;   /* step postures and midpoint postures */
+    double *rbm, *obs, *gw, *lm, *sw;
+    interval_form g;
+    rft_kin km; /* midpoint power law: row i holds step i's midpoint geometry and undulation */
+} seg_ws;
+
+static void seg_ws_free(seg_ws *w) {
+    w->km.nframes = 0;
+    free(w->km.TX);
+    free(w->km.TY);
+    free(w->km.DX);
+    free(w->km.DY);
+    free(w->km.VX);
+    free(w->km.VY);
+    free(w->SX);
+    free(w->SY);
+    free(w->MX);
+    free(w->MY);
+    free(w->gw);
+    free(w->lm);
+    free(w->sw);
+    free(w->rbm);
+    free(w->obs);
+}
+
+static int seg_ws_alloc(seg_ws *w, int np, int linear, int N, rft_time_scheme scheme) {
+    memset(w, 0, sizeof *w);
+    w->mid = scheme == RFT_TIME_MIDPOINT;
+    w->linear = linear;
+    w->N = N;
+    w->np = np;
+    w->C = N >= 4096 ? 1 : 4096 / N; /* original frame intervals per piece */
+    const size_t P = w->P = (size_t)np, maxsub = w->maxsub = (size_t)w->C * N + 1;
+    const int mid = w->mid, interp = w->interp = N > 1 || mid;
+    w->SX = interp ? malloc(sizeof(double) * maxsub * P) : NULL;
+    w->SY = interp ? malloc(sizeof(double) * maxsub * P) : NULL;
+    w->MX = mid ? malloc(sizeof(double) * maxsub * P) : NULL;
+    w->MY = mid ? malloc(sizeof(double) * maxsub * P) : NULL;
+    w->rbm = malloc(sizeof(double) * 3 * maxsub);
+    w->obs = malloc(sizeof(double) * 3 * maxsub);
+    w->gw = interp ? malloc(sizeof(double) * 7 * P) : NULL;
+    w->lm = mid && linear ? malloc(sizeof(double) * maxsub * RFT_LIN_STRIDE) : NULL;
+    w->sw = mid ? malloc(sizeof(double) * 11 * P) : NULL;
+    if (w->gw) {
+        double *gw = w->gw;
+        w->g.u0x = gw;
+        w->g.u0y = gw + P;
+        w->g.u1x = gw + 2 * P;
+        w->g.u1y = gw + 3 * P;
+        w->g.len = gw + 4 * P;
+        w->g.dlen = gw + 5 * P;
+        w->g.ang = gw + 6 * P;
+    }
+    if (!w->rbm || !w->obs || (interp && (!w->SX || !w->SY || !w->gw)) || (mid && (!w->MX || !w->MY || !w->sw)) ||
+        (mid && linear && !w->lm))
+        return WC_ENOMEM;
+    if (mid && !linear) {
+        rft_kin *km = &w->km;
+        km->nframes = (int)maxsub;
+        km->npts = np;
+        km->ds = 1.0 / (np - 1);
+        km->TX = malloc(sizeof(double) * maxsub * P);
+        km->TY = malloc(sizeof(double) * maxsub * P);
+        km->DX = malloc(sizeof(double) * maxsub * P);
+        km->DY = malloc(sizeof(double) * maxsub * P);
+        km->VX = malloc(sizeof(double) * maxsub * P);
+        km->VY = malloc(sizeof(double) * maxsub * P);
+        if (!km->TX || !km->TY || !km->DX || !km->DY || !km->VX || !km->VY) return WC_ENOMEM;
+    }
+    return WC_OK;
+}
+
+/* The piece's step postures (frames a..b, M = (b - a) N + 1 of them) into SX/SY, interpolated
+ * between the frames, and the steps' midpoint postures into MX/MY. */
+static void piece_postures(seg_ws *w, const double *X, const double *Y, int a, int b, int M) {
+    const size_t P = w->P;
+    const int N = w->N, np = w->np;
+    for (int f = a; f < b; f++) {
+        const double *xa = X + (size_t)f * P, *ya = Y + (size_t)f * P;
+        interval_prepare(xa, ya, xa + P, ya + P, np, &w->g);
+        for (int j = 0; j < N; j++) {
+            size_t k = (size_t)(f - a) * N + j;
+            if (j == 0) {
+                memcpy(w->SX + k * P, xa, sizeof(double) * P);
+                memcpy(w->SY + k * P, ya, sizeof(double) * P);
+            } else {
+                interval_posture(&w->g, np, (double)j / N, w->SX + k * P, w->SY + k * P);
+            }
+            if (w->mid) interval_posture(&w->g, np, (j + 0.5) / N, w->MX + k * P, w->MY + k * P);
+        }
+    }
+    memcpy(w->SX + (size_t)(M - 1) * P, X + (size_t)b * P, sizeof(double) * P);
+    memcpy(w->SY + (size_t)(M - 1) * P, Y + (size_t)b * P, sizeof(double) * P);
+}
+
+/* The RFT rigid motion (rbm) and the observed one (obs) of the piece's M - 1 steps (postures
+ * CX/CY), by the scheme and the force law; thobs = the observed heading at the piece's start. */
+static int piece_solve(seg_ws *w, const double *CX, const double *CY, int M, double K, const rft_power_def *pw,
+                       double thobs, body_out *o) {
+    const size_t P = w->P;
+    const int np = w->np;
+    double *rbm = w->rbm, *obs = w->obs;
+    int rc = WC_OK;
+    if (w->mid && w->linear) {
+        for (int i = 0; i < M - 1 && rc == WC_OK; i++) {
+            size_t A = (size_t)i * P, B = A + P;
+            rc = rftk_linear_moments_mid(CX + A, CY + A, CX + B, CY + B, w->MX + A, w->MY + A, np,
+                                         w->lm + (size_t)i * RFT_LIN_STRIDE, w->sw);
+        }
+        if (rc != WC_OK) return rc;
+        rft_lin lb = {M - 1, w->lm};
+        rft_linear_solve(&lb, K, rbm);
+        rft_linear_observed(&lb, obs);
+    } else if (w->mid) {
+        rft_kin *km = &w->km;
+        for (int i = 0; i < M - 1 && rc == WC_OK; i++) {
+            size_t A = (size_t)i * P, B = A + P;
+            double inertia;
+            rc = rftk_midpoint_pair(CX + A, CY + A, CX + B, CY + B, w->MX + A, w->MY + A, np, km->TX + A, km->TY + A,
+                                    km->DX + A, km->DY + A, km->VX + A, km->VY + A, &inertia, obs + 3 * (size_t)i,
+                                    w->sw);
+        }
+        if (rc != WC_OK) return rc;
+        km->nframes = M;
+        int nfl = 0;
+        rc = rft_power_solve(km, pw, rbm, &nfl, NULL);
+        o->nonconv += nfl;
+    } else if (w->linear) {
+        rft_lin lb;
+        rc = rftk_linear_prepare_skel_theta(CX, CY, M, np, 1, thobs, NULL, &lb);
+        if (rc != WC_OK) return rc;
+        rft_linear_solve(&lb, K, rbm);
+        rft_linear_observed(&lb, obs);
+        rft_linear_free(&lb);
+    } else {
+        rft_kin k, kb;
+        rc = rft_kin_compute(CX, CY, M, np, &k);
+        if (rc != WC_OK) return rc;
+        rc = kin_to_body(&k, thobs, &kb);
+        if (rc == WC_OK) {
+            int nfl = 0;
+            rc = rft_power_solve(&kb, pw, rbm, &nfl, NULL);
+            o->nonconv += nfl;
+            for (int i = 0; i < M - 1; i++) obs[3 * (size_t)i + 2] = k.OMEG[i];
+            rft_kin_free(&kb);
+        }
+        rft_kin_free(&k);
+    }
+    return rc;
+}
+
+/* Body-frame prediction (modes2movement) of one segment with N steps per frame interval,
+ * streamed in pieces of at most ~4096 steps (memory bounded whatever N and the length).
+ * Reference scheme: the frame-by-frame numbers of the whole-segment computation at N = 1.
+ * Midpoint scheme: in the postures' own coordinates, step k from posture A to B is evaluated on
+ * the posture M halfway (interpolated): observed rigid motion (V, W_obs) and undulation of B - A
+ * about M, the RFT rigid motion (V', W') solved on M; the rotation psi carrying the postures into
+ * the lab advances by W' - W_obs, the centre of mass by R(psi at mid-step) V'. Second order. */
 static int body_segment(const double *X, const double *Y, int nf, int np, int linear, double K,
                         const rft_power_def *pw, int N, rft_time_scheme scheme, double x0, double y0,
                         body_out *o) {
-    const int mid = scheme == RFT_TIME_MIDPOINT;
-    const int C = N >= 4096 ? 1 : 4096 / N; /* original frame intervals per piece */
-    const size_t P = (size_t)np, maxsub = (size_t)C * N + 1;
-    const int interp = N > 1 || mid;
-    double *SX = interp ? malloc(sizeof(double) * maxsub * P) : NULL;
-    double *SY = interp ? malloc(sizeof(double) * maxsub * P) : NULL;
-    double *MX = mid ? malloc(sizeof(double) * maxsub * P) : NULL; /* midpoint postures */
-    double *MY = mid ? malloc(sizeof(double) * maxsub * P) : NULL;
-    double *rbm = malloc(sizeof(double) * 3 * maxsub), *obs = malloc(sizeof(double) * 3 * maxsub);
-    double *gw = interp ? malloc(sizeof(double) * 7 * P) : NULL;
-    double *lm = mid && linear ? malloc(sizeof(double) * maxsub * RFT_LIN_STRIDE) : NULL;
-    double *sw = mid ? malloc(sizeof(double) * 11 * P) : NULL;
-    interval_form g;
-    memset(&g, 0, sizeof g);
-    if (gw) {
-        g.u0x = gw;
-        g.u0y = gw + P;
-        g.u1x = gw + 2 * P;
-        g.u1y = gw + 3 * P;
-        g.len = gw + 4 * P;
-        g.dlen = gw + 5 * P;
-        g.ang = gw + 6 * P;
-    }
-    rft_kin km; /* midpoint power law: row i holds step i's midpoint geometry and undulation */
-    memset(&km, 0, sizeof km);
-    int rc = WC_OK;
-    if (!rbm || !obs || (interp && (!SX || !SY || !gw)) || (mid && (!MX || !MY || !sw)) || (mid && linear && !lm))
-        rc = WC_ENOMEM;
-    if (rc == WC_OK && mid && !linear) {
-        km.nframes = (int)maxsub;
-        km.npts = np;
-        km.ds = 1.0 / (np - 1);
-        km.TX = malloc(sizeof(double) * maxsub * P);
-        km.TY = malloc(sizeof(double) * maxsub * P);
-        km.DX = malloc(sizeof(double) * maxsub * P);
-        km.DY = malloc(sizeof(double) * maxsub * P);
-        km.VX = malloc(sizeof(double) * maxsub * P);
-        km.VY = malloc(sizeof(double) * maxsub * P);
-        if (!km.TX || !km.TY || !km.DX || !km.DY || !km.VX || !km.VY) rc = WC_ENOMEM;
-    }
+    seg_ws w;
+    int rc = seg_ws_alloc(&w, np, linear, N, scheme);
+    const size_t P = w.P;
+    const int mid = w.mid, C = w.C;
     double thobs = 0.0, thp = 0.0, x = x0, y = y0;
     o->px[0] = x0;
     o->py[0] = y0;
@@ -222,72 +348,14 @@ static int body_segment(const double *X, const double *Y, int nf, int np, int li
         const int b = a + C < nf - 1 ? a + C : nf - 1;
         const int M = (b - a) * N + 1;
         const double *CX = X + (size_t)a * P, *CY = Y + (size_t)a * P;
-        if (interp) {
-            for (int f = a; f < b; f++) {
-                const double *xa = X + (size_t)f * P, *ya = Y + (size_t)f * P;
-                interval_prepare(xa, ya, xa + P, ya + P, np, &g);
-                for (int j = 0; j < N; j++) {
-                    size_t k = (size_t)(f - a) * N + j;
-                    if (j == 0) {
-                        memcpy(SX + k * P, xa, sizeof(double) * P);
-                        memcpy(SY + k * P, ya, sizeof(double) * P);
-                    } else {
-                        interval_posture(&g, np, (double)j / N, SX + k * P, SY + k * P);
-                    }
-                    if (mid) interval_posture(&g, np, (j + 0.5) / N, MX + k * P, MY + k * P);
-                }
-            }
-            memcpy(SX + (size_t)(M - 1) * P, X + (size_t)b * P, sizeof(double) * P);
-            memcpy(SY + (size_t)(M - 1) * P, Y + (size_t)b * P, sizeof(double) * P);
-            CX = SX;
-            CY = SY;
+        if (w.interp) {
+            piece_postures(&w, X, Y, a, b, M);
+            CX = w.SX;
+            CY = w.SY;
         }
-        if (mid && linear) {
-            for (int i = 0; i < M - 1 && rc == WC_OK; i++) {
-                size_t A = (size_t)i * P, B = A + P;
-                rc = rftk_linear_moments_mid(CX + A, CY + A, CX + B, CY + B, MX + A, MY + A, np,
-                                             lm + (size_t)i * RFT_LIN_STRIDE, sw);
-            }
-            if (rc != WC_OK) break;
-            rft_lin lb = {M - 1, lm};
-            rft_linear_solve(&lb, K, rbm);
-            rft_linear_observed(&lb, obs);
-        } else if (mid) {
-            for (int i = 0; i < M - 1 && rc == WC_OK; i++) {
-                size_t A = (size_t)i * P, B = A + P;
-                double inertia;
-                rc = rftk_midpoint_pair(CX + A, CY + A, CX + B, CY + B, MX + A, MY + A, np, km.TX + A,
-                                        km.TY + A, km.DX + A, km.DY + A, km.VX + A, km.VY + A, &inertia,
-                                        obs + 3 * (size_t)i, sw);
-            }
-            if (rc != WC_OK) break;
-            km.nframes = M;
-            int nfl = 0;
-            rc = rft_power_solve(&km, pw, rbm, &nfl, NULL);
-            o->nonconv += nfl;
-            if (rc != WC_OK) break;
-        } else if (linear) {
-            rft_lin lb;
-            rc = rftk_linear_prepare_skel_theta(CX, CY, M, np, 1, thobs, NULL, &lb);
-            if (rc != WC_OK) break;
-            rft_linear_solve(&lb, K, rbm);
-            rft_linear_observed(&lb, obs);
-            rft_linear_free(&lb);
-        } else {
-            rft_kin k, kb;
-            rc = rft_kin_compute(CX, CY, M, np, &k);
-            if (rc != WC_OK) break;
-            rc = kin_to_body(&k, thobs, &kb);
-            if (rc == WC_OK) {
-                int nfl = 0;
-                rc = rft_power_solve(&kb, pw, rbm, &nfl, NULL);
-                o->nonconv += nfl;
-                for (int i = 0; i < M - 1; i++) obs[3 * (size_t)i + 2] = k.OMEG[i];
-                rft_kin_free(&kb);
-            }
-            rft_kin_free(&k);
-            if (rc != WC_OK) break;
-        }
+        rc = piece_solve(&w, CX, CY, M, K, pw, thobs, o);
+        if (rc != WC_OK) break;
+        const double *rbm = w.rbm, *obs = w.obs;
         for (int i = 0; i < M - 1; i++) {
             double vx = rbm[3 * (size_t)i + 0], vy = rbm[3 * (size_t)i + 1];
             if (mid) {
@@ -313,22 +381,7 @@ static int body_segment(const double *X, const double *Y, int nf, int np, int li
             }
         }
     }
-    km.nframes = 0;
-    free(km.TX);
-    free(km.TY);
-    free(km.DX);
-    free(km.DY);
-    free(km.VX);
-    free(km.VY);
-    free(SX);
-    free(SY);
-    free(MX);
-    free(MY);
-    free(gw);
-    free(lm);
-    free(sw);
-    free(rbm);
-    free(obs);
+    seg_ws_free(&w);
     return rc;
 }
 
@@ -370,11 +423,27 @@ static int body_segment_auto(const double *X, const double *Y, int nf, int np, i
     return rc;
 }
 
-int rft_predict(const rft_track *tr, const rft_predict_def *def, int posture_only,
-                rft_prediction *out, char *err, size_t errlen) {
-    rft_predict_def dd = rft_predict_default_def();
-    if (!def) def = &dd;
-    memset(out, 0, sizeof *out);
+/* ---- rft_predict, stage by stage: check the def, prepare the segments (moments or kinematics),
+ * fit K or phi (with its interval), lay out the rows, predict segment by segment. ---- */
+
+/* One prediction's state. */
+typedef struct pred_ctx {
+    const rft_track *tr;
+    const rft_predict_def *def;
+    int posture_only, linear, body, nseg, maxf;
+    long nrows, row;
+    rft_kin *kins;   /* [nseg] power law: kinematics */
+    rft_lin *lab;    /* [nseg] linear: lab-frame moments */
+    double *rbm, *work, *cmx, *cmy;
+    body_out bo, bt;
+    rft_power_def pbase, pw;
+    double ox, oy, sse, sse_n, endx, endy;
+    char *err;
+    size_t errlen;
+} pred_ctx;
+
+static int check_predict_def(const rft_track *tr, const rft_predict_def *def, int posture_only, char *err,
+                             size_t errlen) {
     if (!tr || tr->nseg < 1) {
         return wc_fail(WC_EARG, err, errlen, "nothing to predict: no segment of at least 2 frames");
     }
@@ -396,56 +465,51 @@ int rft_predict(const rft_track *tr, const rft_predict_def *def, int posture_onl
     if (body && def->substeps == 0 && !(def->substep_tol > 0 && def->substeps_max >= 1)) {
         return wc_fail(WC_EARG, err, errlen, "automatic substeps need substep_tol > 0 and substeps_max >= 1");
     }
-    const int nseg = tr->nseg;
+    return WC_OK;
+}
+
+/* Per segment what the model needs (linear: lab-frame moments; power law: kinematics), the
+ * rows' count and the longest segment; then the scratch arrays. */
+static int prepare_segments(pred_ctx *c) {
+    const rft_track *tr = c->tr;
     int rc = WC_OK;
-    rft_kin *kins = calloc((size_t)nseg, sizeof(rft_kin));
-    rft_lin *lab = calloc((size_t)nseg, sizeof(rft_lin));
-    if (!kins || !lab) {
-        free(kins);
-        free(lab);
-        return WC_ENOMEM;
-    }
-    long nrows = 0;
-    int maxf = 0;
-    for (int s = 0; s < nseg && rc == WC_OK; s++) {
+    for (int s = 0; s < c->nseg && rc == WC_OK; s++) {
         const rft_segment *sg = &tr->seg[s];
         /* linear RFT needs only the per-frame moments (streamed, no kinematics arrays) */
-        if (linear) {
+        if (c->linear) {
             /* lab-frame moments serve the fit, the fit error and lab-frame integration; a
              * posture-only body-frame prediction needs only the body-frame ones (built below) */
-            if (!posture_only || !body)
-                rc = rft_linear_prepare_skel(sg->X, sg->Y, sg->nframes, tr->npts, 0, &lab[s]);
-        } else if (!posture_only || !body) { /* posture-only body frame: streamed in body_segment */
-            rc = rft_kin_compute(sg->X, sg->Y, sg->nframes, tr->npts, &kins[s]);
+            if (!c->posture_only || !c->body)
+                rc = rft_linear_prepare_skel(sg->X, sg->Y, sg->nframes, tr->npts, 0, &c->lab[s]);
+        } else if (!c->posture_only || !c->body) { /* posture-only body frame: streamed in body_segment */
+            rc = rft_kin_compute(sg->X, sg->Y, sg->nframes, tr->npts, &c->kins[s]);
         }
         if (rc != WC_OK) {
-            wc_fail(rc, err, errlen, "segment %d (frames %d-%d): %s", s, sg->first, sg->first + sg->nframes - 1,
+            wc_fail(rc, c->err, c->errlen, "segment %d (frames %d-%d): %s", s, sg->first, sg->first + sg->nframes - 1,
                 rc == WC_EVALUE ? "degenerate skeleton (repeated points or zero size)" : "cannot compute kinematics");
-            break;
+            return rc;
         }
-        nrows += sg->nframes;
-        if (sg->nframes > maxf) maxf = sg->nframes;
+        c->nrows += sg->nframes;
+        if (sg->nframes > c->maxf) c->maxf = sg->nframes;
     }
-    double *rbm = rc == WC_OK ? malloc(sizeof(double) * 3 * (size_t)maxf) : NULL;
-    double *work = rc == WC_OK ? calloc(8 * (size_t)maxf, sizeof(double)) : NULL;
-    if (rc == WC_OK && (!rbm || !work)) rc = WC_ENOMEM;
-    body_out bo = {work, work + maxf, work + 2 * (size_t)maxf, work + 3 * (size_t)maxf, 0};
-    body_out bt = {work + 4 * (size_t)maxf, work + 5 * (size_t)maxf, work + 6 * (size_t)maxf,
-                   work + 7 * (size_t)maxf, 0};
+    const size_t maxf = (size_t)c->maxf;
+    c->rbm = malloc(sizeof(double) * 3 * maxf);
+    c->work = calloc(8 * maxf, sizeof(double));
+    if (!c->rbm || !c->work) return WC_ENOMEM;
+    double *w = c->work;
+    c->bo = (body_out){w, w + maxf, w + 2 * maxf, w + 3 * maxf, 0};
+    c->bt = (body_out){w + 4 * maxf, w + 5 * maxf, w + 6 * maxf, w + 7 * maxf, 0};
+    return WC_OK;
+}
 
-    out->model = def->model;
-    out->ratio = linear ? def->ratio : NAN;
-    out->phi = linear ? NAN : def->phi;
-    out->nsegments = nseg;
-    out->fit_error = NAN;
-    out->substeps = 1;
-    out->substeps_converged = -1;
-    out->ratio_lo = out->ratio_hi = out->phi_lo = out->phi_hi = NAN;
-    out->period_s = out->block_s = NAN;
-    /* fit */
-    if (rc == WC_OK && linear && def->fit_ratio) {
+/* K (linear) or phi (power law) fitted when asked, with its interval; the power law's units. */
+static int fit_params(pred_ctx *c, rft_prediction *out) {
+    const rft_predict_def *def = c->def;
+    const rft_track *tr = c->tr;
+    int rc = WC_OK;
+    if (c->linear && def->fit_ratio) {
         rft_fit_result fr;
-        rc = rft_fit_linear(lab, nseg, &def->fit, &fr);
+        rc = rft_fit_linear(c->lab, c->nseg, &def->fit, &fr);
         if (rc == WC_OK) {
             out->ratio = fr.value;
             out->diverged = fr.diverged;
@@ -453,170 +517,222 @@ int rft_predict(const rft_track *tr, const rft_predict_def *def, int posture_onl
             if (def->interval) {
                 rft_interval iv;
                 int block = rft_interval_block(tr, &def->idef, &out->period_s);
-                rc = rft_fit_linear_interval(lab, nseg, &def->fit, &fr, block, &def->idef, &iv);
+                rc = rft_fit_linear_interval(c->lab, c->nseg, &def->fit, &fr, block, &def->idef, &iv);
                 if (rc == WC_OK && iv.computed) {
                     out->ratio_lo = iv.lo;
                     out->ratio_hi = iv.hi;
                 }
                 out->block_s = block * tr->dt_s;
                 out->nblocks = iv.nblocks;
-                if (rc != WC_OK) wc_fail(rc, err, errlen, "the interval of K failed");
+                if (rc != WC_OK) wc_fail(rc, c->err, c->errlen, "the interval of K failed");
             }
         } else {
-            wc_fail(rc, err, errlen, "fitting K failed");
+            wc_fail(rc, c->err, c->errlen, "fitting K failed");
         }
     }
     /* the power law's velocity unit: um/s (Rabets' own) is length_um * fps per L/frame
      * (Fig4_SCRIPT.m's convFact); the reference's unconverted family uses L/frame itself */
-    rft_power_def pbase = def->power;
-    pbase.vel_scale = def->power_units == RFT_POWER_BODY_PER_FRAME ? 1.0 : tr->length_um / tr->dt_s;
-    rft_power_def pw = pbase;
-    if (rc == WC_OK && !linear && !(pbase.vel_scale > 0 && isfinite(pbase.vel_scale))) {
-        rc = wc_fail(WC_EARG, err, errlen,
+    c->pbase = def->power;
+    c->pbase.vel_scale = def->power_units == RFT_POWER_BODY_PER_FRAME ? 1.0 : tr->length_um / tr->dt_s;
+    c->pw = c->pbase;
+    if (rc == WC_OK && !c->linear && !(c->pbase.vel_scale > 0 && isfinite(c->pbase.vel_scale))) {
+        rc = wc_fail(WC_EARG, c->err, c->errlen,
                      "power law in physical units needs the body length and frame rate (got %g um, %g s per frame)",
                      tr->length_um, tr->dt_s);
     }
-    if (rc == WC_OK && !linear && def->fit_phi) {
+    if (rc == WC_OK && !c->linear && def->fit_phi) {
         rft_fit_result fr;
-        rc = rft_fit_phi(kins, nseg, &pbase, &def->fit, &fr);
+        rc = rft_fit_phi(c->kins, c->nseg, &c->pbase, &def->fit, &fr);
         if (rc == WC_OK) {
             out->phi = fr.value;
             out->fit_evals = fr.evals;
             if (def->interval) {
                 rft_interval iv;
                 int block = rft_interval_block(tr, &def->idef, &out->period_s);
-                rc = rft_fit_phi_interval(kins, nseg, &pbase, &fr, block, &def->idef, &iv);
+                rc = rft_fit_phi_interval(c->kins, c->nseg, &c->pbase, &fr, block, &def->idef, &iv);
                 if (rc == WC_OK && iv.computed) {
                     out->phi_lo = iv.lo;
                     out->phi_hi = iv.hi;
                 }
                 out->block_s = block * tr->dt_s;
                 out->nblocks = iv.nblocks;
-                if (rc != WC_OK) wc_fail(rc, err, errlen, "the interval of phi failed");
+                if (rc != WC_OK) wc_fail(rc, c->err, c->errlen, "the interval of phi failed");
             }
         } else {
-            wc_fail(rc, err, errlen, "fitting phi failed");
+            wc_fail(rc, c->err, c->errlen, "fitting phi failed");
         }
     }
-    if (!linear) pw = rft_power_apply_phi(pbase, out->phi);
-    /* rows */
-    if (rc == WC_OK) {
-        out->nrows = (int)nrows;
-        out->frame = malloc(sizeof(int) * (size_t)nrows);
-        out->seg = malloc(sizeof(int) * (size_t)nrows);
-        out->t = malloc(sizeof(double) * (size_t)nrows);
-        out->obs_x = malloc(sizeof(double) * (size_t)nrows);
-        out->obs_y = malloc(sizeof(double) * (size_t)nrows);
-        out->pred_x = malloc(sizeof(double) * (size_t)nrows);
-        out->pred_y = malloc(sizeof(double) * (size_t)nrows);
-        out->pred_theta = malloc(sizeof(double) * (size_t)nrows);
-        out->pred_rot = malloc(sizeof(double) * (size_t)nrows);
-        if (!out->frame || !out->seg || !out->t || !out->obs_x || !out->obs_y || !out->pred_x ||
-            !out->pred_y || !out->pred_theta || !out->pred_rot)
-            rc = WC_ENOMEM;
-    }
+    if (!c->linear) c->pw = rft_power_apply_phi(c->pbase, out->phi);
+    return rc;
+}
+
+/* The output rows and the observed centre-of-mass scratch; the path's origin. */
+static int alloc_rows(pred_ctx *c, rft_prediction *out) {
+    const size_t nrows = (size_t)c->nrows;
+    out->nrows = (int)nrows;
+    out->frame = malloc(sizeof(int) * nrows);
+    out->seg = malloc(sizeof(int) * nrows);
+    out->t = malloc(sizeof(double) * nrows);
+    out->obs_x = malloc(sizeof(double) * nrows);
+    out->obs_y = malloc(sizeof(double) * nrows);
+    out->pred_x = malloc(sizeof(double) * nrows);
+    out->pred_y = malloc(sizeof(double) * nrows);
+    out->pred_theta = malloc(sizeof(double) * nrows);
+    out->pred_rot = malloc(sizeof(double) * nrows);
+    if (!out->frame || !out->seg || !out->t || !out->obs_x || !out->obs_y || !out->pred_x || !out->pred_y ||
+        !out->pred_theta || !out->pred_rot)
+        return WC_ENOMEM;
+    c->cmx = malloc(sizeof(double) * (size_t)c->maxf);
+    c->cmy = malloc(sizeof(double) * (size_t)c->maxf);
+    if (!c->cmx || !c->cmy) return WC_ENOMEM;
+    const int np = c->tr->npts;
+    const double ds = 1.0 / (np - 1);
+    c->ox = ds * rftk_trapz(c->tr->seg[0].X, np);
+    c->oy = ds * rftk_trapz(c->tr->seg[0].Y, np);
+    return WC_OK;
+}
+
+/* Segment s: its predicted path (body frame, or lab frame from the rigid motion), its share of
+ * the fit error, and its rows. */
+static int predict_segment(pred_ctx *c, int s, rft_prediction *out) {
+    const rft_track *tr = c->tr;
+    const rft_predict_def *def = c->def;
+    const int posture_only = c->posture_only, linear = c->linear, body = c->body;
     const double L = tr->length_um;
     const int np = tr->npts;
     const double ds = 1.0 / (np - 1);
-    double *cmx = rc == WC_OK ? malloc(sizeof(double) * (size_t)maxf) : NULL;
-    double *cmy = rc == WC_OK ? malloc(sizeof(double) * (size_t)maxf) : NULL;
-    if (rc == WC_OK && (!cmx || !cmy)) rc = WC_ENOMEM;
-    const double ox = rc == WC_OK ? ds * rftk_trapz(tr->seg[0].X, np) : 0;
-    const double oy = rc == WC_OK ? ds * rftk_trapz(tr->seg[0].Y, np) : 0;
-    double sse = 0.0, sse_n = 0.0;
-    long row = 0;
-    double endx = 0, endy = 0;
-    for (int s = 0; s < nseg && rc == WC_OK; s++) {
-        const rft_kin *k = &kins[s];
-        const rft_segment *sg = &tr->seg[s];
-        const int n = sg->nframes - 1;
-        for (int f = 0; f <= n; f++) { /* observed centre of mass (trapezoid rule, as getRBM.m) */
-            cmx[f] = ds * rftk_trapz(sg->X + (size_t)f * np, np);
-            cmy[f] = ds * rftk_trapz(sg->Y + (size_t)f * np, np);
+    const rft_kin *k = &c->kins[s];
+    const rft_segment *sg = &tr->seg[s];
+    const int n = sg->nframes - 1;
+    double *cmx = c->cmx, *cmy = c->cmy, *rbm = c->rbm;
+    body_out *bo = &c->bo;
+    int rc = WC_OK;
+    for (int f = 0; f <= n; f++) { /* observed centre of mass (trapezoid rule, as getRBM.m) */
+        cmx[f] = ds * rftk_trapz(sg->X + (size_t)f * np, np);
+        cmy[f] = ds * rftk_trapz(sg->Y + (size_t)f * np, np);
+    }
+    double x0, y0;
+    if (posture_only) {
+        x0 = s == 0 ? 0.0 : c->endx;
+        y0 = s == 0 ? 0.0 : c->endy;
+    } else {
+        x0 = cmx[0] - c->ox;
+        y0 = cmy[0] - c->oy;
+    }
+    if (body) {
+        int used = 1, conv = -1;
+        rc = body_segment_auto(sg->X, sg->Y, sg->nframes, np, linear, out->ratio, &c->pw, def, x0, y0, bo, &c->bt,
+                               &used, &conv);
+        if (rc != WC_OK) {
+            if (rc == WC_EARG) wc_fail(rc, c->err, c->errlen, "power-law parameters are not usable (beta, gamma must be positive)");
+            else if (rc == WC_EVALUE) wc_fail(rc, c->err, c->errlen, "segment %d: degenerate interpolated posture", s);
+            return rc;
         }
-        double x0, y0;
-        if (posture_only) {
-            x0 = s == 0 ? 0.0 : endx;
-            y0 = s == 0 ? 0.0 : endy;
-        } else {
-            x0 = cmx[0] - ox;
-            y0 = cmy[0] - oy;
+        out->nonconverged += bo->nonconv;
+        if (used > out->substeps) out->substeps = used;
+        if (conv == 0 || out->substeps_converged < 0) out->substeps_converged = conv;
+    }
+    /* the fit error is the reference's lab-frame objective */
+    if (linear) {
+        if (!body) rft_linear_solve(&c->lab[s], out->ratio, rbm);
+        if (!posture_only) {
+            c->sse += rft_linear_sse(&c->lab[s], out->ratio);
+            c->sse_n += n;
         }
-        if (body) {
-            int used = 1, conv = -1;
-            rc = body_segment_auto(sg->X, sg->Y, sg->nframes, np, linear, out->ratio, &pw, def, x0, y0,
-                                   &bo, &bt, &used, &conv);
-            if (rc != WC_OK) {
-                if (rc == WC_EARG) wc_fail(rc, err, errlen, "power-law parameters are not usable (beta, gamma must be positive)");
-                else if (rc == WC_EVALUE) wc_fail(rc, err, errlen, "segment %d: degenerate interpolated posture", s);
-                break;
-            }
-            out->nonconverged += bo.nonconv;
-            if (used > out->substeps) out->substeps = used;
-            if (conv == 0 || out->substeps_converged < 0) out->substeps_converged = conv;
+    } else if (!body || !posture_only) {
+        int nf = 0;
+        rc = rft_power_solve(k, &c->pw, rbm, &nf, NULL);
+        if (rc != WC_OK) {
+            wc_fail(rc, c->err, c->errlen, "power-law parameters are not usable (beta, gamma must be positive)");
+            return rc;
         }
-        /* the fit error is the reference's lab-frame objective */
-        if (linear) {
-            if (!body) rft_linear_solve(&lab[s], out->ratio, rbm);
-            if (!posture_only) {
-                sse += rft_linear_sse(&lab[s], out->ratio);
-                sse_n += n;
-            }
-        } else if (!body || !posture_only) {
-            int nf = 0;
-            rc = rft_power_solve(k, &pw, rbm, &nf, NULL);
-            if (rc != WC_OK) {
-                wc_fail(rc, err, errlen, "power-law parameters are not usable (beta, gamma must be positive)");
-                break;
-            }
-            if (!body) out->nonconverged += nf;
-            if (!posture_only) {
-                sse += rft_power_objective(k, rbm) * n;
-                sse_n += n;
-            }
-        }
-        if (!body) {
-            rft_path_lab(rbm, n, x0, y0, bo.px, bo.py);
-            /* heading change from the predicted angular velocities, for reference */
-            bo.pth[0] = 0.0;
-            bo.prot[0] = 0.0;
-            for (int i = 0; i < n; i++) {
-                bo.pth[i + 1] = bo.pth[i] + rbm[3 * i + 2];
-                bo.prot[i + 1] = 0.0;
-            }
-        }
-        const double *px = bo.px, *py = bo.py, *pth = bo.pth, *prot = bo.prot;
-        endx = px[n];
-        endy = py[n];
-        for (int f = 0; f <= n; f++, row++) {
-            out->frame[row] = sg->first + f;
-            out->seg[row] = s;
-            out->t[row] = sg->t[f] - tr->t0_s;
-            out->obs_x[row] = posture_only ? NAN : (cmx[f] - ox) * L;
-            out->obs_y[row] = posture_only ? NAN : (cmy[f] - oy) * L;
-            out->pred_x[row] = px[f] * L;
-            out->pred_y[row] = py[f] * L;
-            out->pred_theta[row] = pth[f];
-            out->pred_rot[row] = prot[f];
-            if (f > 0) {
-                out->pred_distance_um += hypot(px[f] - px[f - 1], py[f] - py[f - 1]) * L;
-                if (!posture_only)
-                    out->obs_distance_um += hypot(cmx[f] - cmx[f - 1], cmy[f] - cmy[f - 1]) * L;
-            }
+        if (!body) out->nonconverged += nf;
+        if (!posture_only) {
+            c->sse += rft_power_objective(k, rbm) * n;
+            c->sse_n += n;
         }
     }
+    if (!body) {
+        rft_path_lab(rbm, n, x0, y0, bo->px, bo->py);
+        /* heading change from the predicted angular velocities, for reference */
+        bo->pth[0] = 0.0;
+        bo->prot[0] = 0.0;
+        for (int i = 0; i < n; i++) {
+            bo->pth[i + 1] = bo->pth[i] + rbm[3 * i + 2];
+            bo->prot[i + 1] = 0.0;
+        }
+    }
+    const double *px = bo->px, *py = bo->py, *pth = bo->pth, *prot = bo->prot;
+    c->endx = px[n];
+    c->endy = py[n];
+    for (int f = 0; f <= n; f++, c->row++) {
+        long row = c->row;
+        out->frame[row] = sg->first + f;
+        out->seg[row] = s;
+        out->t[row] = sg->t[f] - tr->t0_s;
+        out->obs_x[row] = posture_only ? NAN : (cmx[f] - c->ox) * L;
+        out->obs_y[row] = posture_only ? NAN : (cmy[f] - c->oy) * L;
+        out->pred_x[row] = px[f] * L;
+        out->pred_y[row] = py[f] * L;
+        out->pred_theta[row] = pth[f];
+        out->pred_rot[row] = prot[f];
+        if (f > 0) {
+            out->pred_distance_um += hypot(px[f] - px[f - 1], py[f] - py[f - 1]) * L;
+            if (!posture_only) out->obs_distance_um += hypot(cmx[f] - cmx[f - 1], cmy[f] - cmy[f - 1]) * L;
+        }
+    }
+    return WC_OK;
+}
+
+int rft_predict(const rft_track *tr, const rft_predict_def *def, int posture_only,
+                rft_prediction *out, char *err, size_t errlen) {
+    rft_predict_def dd = rft_predict_default_def();
+    if (!def) def = &dd;
+    memset(out, 0, sizeof *out);
+    int rc = check_predict_def(tr, def, posture_only, err, errlen);
+    if (rc != WC_OK) return rc;
+    pred_ctx c;
+    memset(&c, 0, sizeof c);
+    c.tr = tr;
+    c.def = def;
+    c.posture_only = posture_only;
+    c.linear = def->model == RFT_MODEL_LINEAR;
+    c.body = def->body_frame < 0 ? posture_only : def->body_frame;
+    c.nseg = tr->nseg;
+    c.err = err;
+    c.errlen = errlen;
+    c.kins = calloc((size_t)c.nseg, sizeof(rft_kin));
+    c.lab = calloc((size_t)c.nseg, sizeof(rft_lin));
+    if (!c.kins || !c.lab) {
+        free(c.kins);
+        free(c.lab);
+        return WC_ENOMEM;
+    }
+    rc = prepare_segments(&c);
+    out->model = def->model;
+    out->ratio = c.linear ? def->ratio : NAN;
+    out->phi = c.linear ? NAN : def->phi;
+    out->nsegments = c.nseg;
+    out->fit_error = NAN;
+    out->substeps = 1;
+    out->substeps_converged = -1;
+    out->ratio_lo = out->ratio_hi = out->phi_lo = out->phi_hi = NAN;
+    out->period_s = out->block_s = NAN;
+    if (rc == WC_OK) rc = fit_params(&c, out);
+    if (rc == WC_OK) rc = alloc_rows(&c, out);
+    for (int s = 0; s < c.nseg && rc == WC_OK; s++) rc = predict_segment(&c, s, out);
     if (posture_only) out->obs_distance_um = NAN;
-    out->fit_error = sse_n > 0 ? sse / sse_n : NAN;
-    for (int s = 0; s < nseg; s++) {
-        rft_kin_free(&kins[s]);
-        rft_linear_free(&lab[s]);
+    out->fit_error = c.sse_n > 0 ? c.sse / c.sse_n : NAN;
+    for (int s = 0; s < c.nseg; s++) {
+        rft_kin_free(&c.kins[s]);
+        rft_linear_free(&c.lab[s]);
     }
-    free(kins);
-    free(lab);
-    free(rbm);
-    free(work);
-    free(cmx);
-    free(cmy);
+    free(c.kins);
+    free(c.lab);
+    free(c.rbm);
+    free(c.work);
+    free(c.cmx);
+    free(c.cmy);
     if (rc != WC_OK) {
         if (rc == WC_ENOMEM) wc_fail(rc, err, errlen, "out of memory");
         rft_prediction_free(out);
