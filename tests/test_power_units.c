@@ -101,6 +101,11 @@ static void sim_power(double fps, double dt, double seconds, sim_recording *r) {
     scene_default(&sc);
     assert_int_equal(scene_load(tu_scene("forward.scene"), &sc, err, sizeof err), WC_OK);
     assert_int_equal(scene_set(&sc, "drag.law=power", err, sizeof err), WC_OK);
+    /* the prescribed wave on the stiff body of the first simulator (the proprioceptive gait of
+     * forward.scene decides its switches from the body's state, which a first-order drag moves
+     * with dt) */
+    const char *pin[] = {"proprio.enabled=0", "body.stiffness_Nm2=1e-13", "muscle.max_curvature_per_L=20"};
+    for (int i = 0; i < 3; i++) assert_int_equal(scene_set(&sc, pin[i], err, sizeof err), WC_OK);
     snprintf(set, sizeof set, "run.fps=%g", fps);
     assert_int_equal(scene_set(&sc, set, err, sizeof err), WC_OK);
     snprintf(set, sizeof set, "run.dt_s=%.17g", dt);
