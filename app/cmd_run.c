@@ -147,6 +147,12 @@ static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_re
     w.holds = IO_HOLDS_SKELETON;
     snprintf(w.head, sizeof w.head, "L");
     snprintf(w.ventral, sizeof w.ventral, "CW");
+    /* widths (twice the body's radius at each point) give the file its contours */
+    size_t np = (size_t)r->npts, nw = (size_t)r->nframes * np;
+    w.width_um = malloc((nw ? nw : 1) * sizeof *w.width_um);
+    if (!w.width_um) return snprintf(err, errlen, "worm.wcon: out of memory"), -1;
+    sim_body_radius_profile(&sim_model_def(m)->body, r->npts, w.width_um);
+    for (size_t k = nw; k-- > 0;) w.width_um[k] = 2.0 * w.width_um[k % np];
     /* the metadata through a JSON writer: a scene name is any text (quotes included) */
     char protocol[512];
     snprintf(protocol, sizeof protocol,
@@ -171,12 +177,14 @@ static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_re
     wc_json_obj_end(g);
     char *meta = cli_json_take(&cj);
     if (!meta) {
+        free(w.width_um);
         snprintf(err, errlen, "worm.wcon: out of memory");
         return -1;
     }
     rec.metadata_json = meta;
     int rc = io_write_wcon(&rec, wc_write_stdio, f, err, errlen);
     free(meta);
+    free(w.width_um);
     return rc == WC_OK ? 0 : -1;
 }
 
@@ -235,6 +243,7 @@ static void write_summary(FILE *f, const scene *sc, const sim_model *m, const si
     wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR && isfinite(k->amplitude) ? sim_analytic_slip(k->amplitude, d->drag.ratio) : NAN);
     wc_json_key(g, "heading_change_deg"); wc_json_num(g, k->heading_change_deg);
     wc_json_key(g, "min_head_tail_distance_body_lengths"); wc_json_num(g, k->min_head_tail_distance_body_lengths);
+    wc_json_key(g, "head_tail_contact_s"); wc_json_num(g, k->head_tail_contact_s);
     {
         /* self-contact: how far the written body passes through itself (sim_skeleton_overlap
          * with the body's own radius), and what the contact stage did */
