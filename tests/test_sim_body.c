@@ -274,8 +274,8 @@ static void t_every_scene(void **state) {
         scene_default(&sc);
         assert_int_equal(scene_load(g.gl_pathv[i], &sc, err, sizeof err), WC_OK);
         /* Known gaps of the N comparison, printed, not hidden: a proprioceptive gait's frequency
-         * comes from a network of one unit per joint, which changes with N (0.95 / 0.91 / 0.89 Hz
-         * at 12 / 25 / 49; the neuro model is being replaced, issue 9); the replayed omega bends
+         * comes from a network of one unit per joint, which changes with N (agar crawling 0.40 /
+         * 0.48 / 0.54 Hz at 12 / 25 / 49; README.md); the replayed omega bends
          * to 38 um radii, which a 12-segment chain (83 um segments) cannot follow, and its
          * collision with itself converges as 1/N^2 from heading -30.4 deg at 25 segments to
          * -31.9 at 49 and 70 (4.5 %). */
