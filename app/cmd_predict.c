@@ -8,8 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "predict/predict.h"
 
 #define CMD "predict"
@@ -277,54 +277,55 @@ static int print_json(const predict_opts *op, const predict_result *r) {
     const io_worm *w = &rec.worms[r->worm];
     const double seconds = r->seconds;
     const int body_frame = r->body_frame, fitted = r->fitted;
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
-    cli_json_key(g, "model");
-    cli_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
-    cli_json_key(g, "ratio");
-    cli_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
-    cli_json_key(g, "phi");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
-    cli_json_key(g, "diverged");
-    cli_json_bool(g, pred.diverged);
-    cli_json_key(g, "frames");
-    cli_json_int(g, pred.nrows);
-    cli_json_key(g, "segments");
-    cli_json_int(g, pred.nsegments);
-    cli_json_key(g, "fit_error");
-    cli_json_num(g, pred.fit_error);
-    cli_json_key(g, "obs_distance_um");
-    cli_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
-    cli_json_key(g, "pred_distance_um");
-    cli_json_num(g, pred.pred_distance_um);
-    cli_json_key(g, "seconds");
-    cli_json_num(g, seconds);
-    cli_json_key(g, "file");
-    cli_json_str(g, o.file);
-    cli_json_key(g, "worm");
-    cli_json_str(g, w->id);
-    cli_json_key(g, "strain");
-    cli_json_str(g, rec.strain[0] ? rec.strain : NULL);
-    cli_json_key(g, "format");
-    cli_json_str(g, rec.format);
-    cli_json_key(g, "fit_method");
-    cli_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
-    cli_json_key(g, "fit_evals");
-    cli_json_int(g, pred.fit_evals);
-    cli_json_key(g, "nonconverged");
-    cli_json_int(g, pred.nonconverged);
-    cli_json_key(g, "body_frame");
-    cli_json_bool(g, body_frame);
-    cli_json_key(g, "posture_only");
-    cli_json_bool(g, w->posture_only);
-    cli_json_key(g, "length_um");
-    cli_json_num(g, tr.length_um);
-    cli_json_key(g, "fps");
-    cli_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
-    cli_json_key(g, "frames_filled");
-    cli_json_int(g, tr.nfilled);
-    cli_json_key(g, "frames_dropped");
-    cli_json_int(g, tr.ndropped);
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
+    wc_json_key(g, "model");
+    wc_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
+    wc_json_key(g, "ratio");
+    wc_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
+    wc_json_key(g, "phi");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
+    wc_json_key(g, "diverged");
+    wc_json_bool(g, pred.diverged);
+    wc_json_key(g, "frames");
+    wc_json_int(g, pred.nrows);
+    wc_json_key(g, "segments");
+    wc_json_int(g, pred.nsegments);
+    wc_json_key(g, "fit_error");
+    wc_json_num(g, pred.fit_error);
+    wc_json_key(g, "obs_distance_um");
+    wc_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
+    wc_json_key(g, "pred_distance_um");
+    wc_json_num(g, pred.pred_distance_um);
+    wc_json_key(g, "seconds");
+    wc_json_num(g, seconds);
+    wc_json_key(g, "file");
+    wc_json_str(g, o.file);
+    wc_json_key(g, "worm");
+    wc_json_str(g, w->id);
+    wc_json_key(g, "strain");
+    wc_json_str(g, rec.strain[0] ? rec.strain : NULL);
+    wc_json_key(g, "format");
+    wc_json_str(g, rec.format);
+    wc_json_key(g, "fit_method");
+    wc_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
+    wc_json_key(g, "fit_evals");
+    wc_json_int(g, pred.fit_evals);
+    wc_json_key(g, "nonconverged");
+    wc_json_int(g, pred.nonconverged);
+    wc_json_key(g, "body_frame");
+    wc_json_bool(g, body_frame);
+    wc_json_key(g, "posture_only");
+    wc_json_bool(g, w->posture_only);
+    wc_json_key(g, "length_um");
+    wc_json_num(g, tr.length_um);
+    wc_json_key(g, "fps");
+    wc_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
+    wc_json_key(g, "frames_filled");
+    wc_json_int(g, tr.nfilled);
+    wc_json_key(g, "frames_dropped");
+    wc_json_int(g, tr.ndropped);
     {
         const int lin = pred.model == RFT_MODEL_LINEAR;
         const double lo[2] = {lin ? pred.ratio_lo : NAN, lin ? NAN : pred.phi_lo};
@@ -332,41 +333,41 @@ static int print_json(const predict_opts *op, const predict_result *r) {
         const char *kl[2] = {"ratio_lo", "phi_lo"}, *kh[2] = {"ratio_hi", "phi_hi"};
         const char *kb[2] = {"ratio_hi_bounded", "phi_hi_bounded"};
         for (int j = 0; j < 2; j++) {
-            cli_json_key(g, kl[j]);
-            cli_json_num(g, lo[j]);
-            cli_json_key(g, kh[j]);
-            cli_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
-            cli_json_key(g, kb[j]);
-            if (isnan(hi[j])) cli_json_str(g, NULL);
-            else cli_json_bool(g, isfinite(hi[j]));
+            wc_json_key(g, kl[j]);
+            wc_json_num(g, lo[j]);
+            wc_json_key(g, kh[j]);
+            wc_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
+            wc_json_key(g, kb[j]);
+            if (isnan(hi[j])) wc_json_str(g, NULL);
+            else wc_json_bool(g, isfinite(hi[j]));
         }
         char it[160];
         interval_text(it, sizeof it, lin ? "K" : "phi", lo[lin ? 0 : 1], hi[lin ? 0 : 1]);
-        cli_json_key(g, "interval");
-        cli_json_str(g, fitted ? it : NULL);
-        cli_json_key(g, "undulation_period_s");
-        cli_json_num(g, pred.period_s);
-        cli_json_key(g, "interval_blocks");
-        cli_json_int(g, pred.nblocks);
+        wc_json_key(g, "interval");
+        wc_json_str(g, fitted ? it : NULL);
+        wc_json_key(g, "undulation_period_s");
+        wc_json_num(g, pred.period_s);
+        wc_json_key(g, "interval_blocks");
+        wc_json_int(g, pred.nblocks);
     }
-    cli_json_key(g, "heading_change_deg");
-    cli_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
-    cli_json_key(g, "substeps");
-    cli_json_int(g, pred.substeps);
-    cli_json_key(g, "time_scheme");
-    cli_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
-    cli_json_key(g, "substeps_converged");
+    wc_json_key(g, "heading_change_deg");
+    wc_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
+    wc_json_key(g, "substeps");
+    wc_json_int(g, pred.substeps);
+    wc_json_key(g, "time_scheme");
+    wc_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
+    wc_json_key(g, "substeps_converged");
     if (pred.substeps_converged < 0)
-        cli_json_str(g, NULL);
+        wc_json_str(g, NULL);
     else
-        cli_json_bool(g, pred.substeps_converged);
-    cli_json_key(g, "power_units");
-    cli_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
+        wc_json_bool(g, pred.substeps_converged);
+    wc_json_key(g, "power_units");
+    wc_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
                     : o.power_units == RFT_POWER_PHYSICAL ? "physical" : "body-per-frame");
-    cli_json_key(g, "agar_pct");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
-    yajl_gen_map_close(g);
-    return cli_json_finish(g, stdout);
+    wc_json_key(g, "agar_pct");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
+    wc_json_obj_end(g);
+    return cli_json_close(&cj, stdout);
 }
 
 /* The short summary on stdout. */
@@ -442,7 +443,7 @@ static int write_windows(const predict_opts *o, const predict_result *r, char *e
     }
     if (rc == 0 && o->window_plot) {
         char title[600], perr[256];
-        snprintf(title, sizeof title, "%s: K in %g s windows%s", cli_basename(o->file), o->window_s,
+        snprintf(title, sizeof title, "%s: K in %g s windows%s", wc_path_base(o->file), o->window_s,
                  o->window_robust ? " (robust estimator)" : "");
         if (io_atomic_open(&wa, o->window_plot, err, errlen) != WC_OK) rc = -1;
         else if (predict_windows_plot(wr, nw, title, wa.f, perr, sizeof perr) != 0) {
