@@ -42,14 +42,14 @@ endif()
 # One folder per module; its public header is <folder>/<module>.h, everything else is private
 # (<folder>/*_priv.h). Everything includes headers by their path from the repository root
 # ("rft/rft.h"), the only directory on the include path; installed headers keep their folders.
-set(WC_MODULE_DIRS base rft io sim neuro scenes render movie plot predict batch)
+set(WC_MODULE_DIRS base rft io sim neuro scenes render movie plot predict batch calibrate)
 set(WC_LIB_SOURCES)
 foreach(d ${WC_MODULE_DIRS})
   file(GLOB _src CONFIGURE_DEPENDS ${d}/*.c)
   list(APPEND WC_LIB_SOURCES ${_src})
 endforeach()
 set(WC_PUBLIC_HEADERS wormcrawl.h)
-foreach(h base/base.h rft/rft.h io/io.h sim/sim.h neuro/neuro.h scenes/scene.h render/render.h movie/movie.h plot/plot.h predict/predict.h batch/batch.h)
+foreach(h base/base.h rft/rft.h io/io.h sim/sim.h neuro/neuro.h scenes/scene.h render/render.h movie/movie.h plot/plot.h predict/predict.h batch/batch.h calibrate/calibrate.h)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${h})
     list(APPEND WC_PUBLIC_HEADERS ${h})
   endif()

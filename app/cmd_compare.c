@@ -7,6 +7,7 @@
 
 #include "app/cli_util_priv.h"
 #include "app/commands_priv.h"
+#include "calibrate/calibrate.h"
 #include "io/io.h"
 #include "sim/sim.h"
 
@@ -25,7 +26,9 @@ static const cli_opt k_opts[] = {
     {"--frames", NULL, "N", CLI_INT, C(max_frames), 1, 1000000000, .expect = "a positive integer",
      .help = "read at most N frames of each"},
     {"--basis", NULL, "FILE", CLI_STR, C(basis), .flags = CLI_NONEMPTY, .expect = "file name",
-     .help = "eigenworm basis .mat for eigenworm input"},
+     .help = "eigenworm basis .mat, for eigenworm input and the eigenworm distributions\n"
+             "(default: eigenWorms.mat beside A or B, else\n"
+             "../shared/data/eigenworms/eigenWorms.mat; none: the distributions are skipped)"},
     {"--json", NULL, NULL, CLI_FLAG, C(json), .help = "one JSON object {\"a\": {...}, \"b\": {...}} instead of the table"},
 };
 #undef C
@@ -41,65 +44,13 @@ static const cli_cmd k_cmd = {
     "match: B slid in time over A, the Pearson correlation of curvature along the body at the\n"
     "best lag, and there the RMS curvature difference and the RMS difference of the head-tail\n"
     "distance over time (sim_kymogram_correlate; e.g. a simulated omega turn against the\n"
-    "recorded one of replay-omega).\n"
+    "recorded one of replay-omega). Then, given an eigenworm basis (Stephens et al. 2008), the\n"
+    "distributions over the frames of the first four eigenworm amplitudes a1..a4 of A and B\n"
+    "(median, 5 and 95 %% quantiles, SD) and their two-sample Kolmogorov-Smirnov distance.\n"
     "A and B may be any readable recording (WCON, Worm Tracker 2 .mat, Tierpsy HDF5, CSV,\n"
     "eigenworm .mat, .npy kymogram); posture-only inputs have no speed or slip.\n",
     k_opts, CLI_NOPTS(k_opts), "Exit status: 0 ok, 1 unreadable input or nothing to measure, 2 bad usage.\n",
     2, 2, "need two recordings A and B", "more than two recordings given"};
-
-typedef struct measured {
-    const char *path;
-    char worm[64];
-    sim_kinematics k;
-    sim_kymogram kymo; /* curvature over time and head-tail distance, for the correlation */
-    int ok;
-    char err[1024];
-} measured;
-
-static int measure_file(const char *path, const char *worm, int max_frames, const char *basis,
-                        measured *out) {
-    memset(out, 0, sizeof *out);
-    out->path = path;
-    io_read_def rd = io_read_default_def();
-    rd.worm = worm;
-    rd.max_frames = max_frames;
-    rd.eigen_basis = basis;
-    io_recording rec;
-    if (io_read(path, &rd, &rec, out->err, sizeof out->err) != WC_OK) return -1;
-    if (rec.nworms < 1) {
-        snprintf(out->err, sizeof out->err, "%s: no worm in the file", path);
-        io_recording_free(&rec);
-        return -1;
-    }
-    int wi = 0;
-    if (worm) {
-        wi = io_recording_find(&rec, worm);
-        if (wi < 0) {
-            snprintf(out->err, sizeof out->err, "%s: no worm with id '%s'", path, worm);
-            io_recording_free(&rec);
-            return -1;
-        }
-    }
-    const io_worm *w = &rec.worms[wi];
-    snprintf(out->worm, sizeof out->worm, "%s", w->id);
-    if (w->holds != IO_HOLDS_SKELETON || w->npts < 3) {
-        snprintf(out->err, sizeof out->err, "%s: worm %s: holds no skeletons (%s)", path, w->id,
-                 io_holds_name(w->holds));
-        io_recording_free(&rec);
-        return -1;
-    }
-    char kerr[512];
-    int rc = sim_kinematics_measure(w->t, w->x, w->y, w->nframes, w->npts, w->posture_only, NULL,
-                                    &out->k, kerr, sizeof kerr);
-    if (!rc) rc = sim_kymogram_compute(w->t, w->x, w->y, w->nframes, w->npts, NULL, &out->kymo, kerr, sizeof kerr);
-    io_recording_free(&rec);
-    if (rc) {
-        snprintf(out->err, sizeof out->err, "%s: worm %s: %s", path, out->worm, kerr);
-        return -1;
-    }
-    out->ok = 1;
-    return 0;
-}
 
 typedef struct row {
     const char *name;
@@ -143,15 +94,44 @@ static void emit_match(wc_json *g, const sim_kymo_match *km) {
     wc_json_obj_end(g);
 }
 
-static void emit_json(wc_json *g, const measured *m) {
+static void emit_dist(wc_json *g, const sim_dist *d) {
     wc_json_obj(g);
-    wc_json_key(g, "file"); wc_json_str(g, m->path);
+    wc_json_knum(g, "median", d->p50);
+    wc_json_knum(g, "p05", d->p05);
+    wc_json_knum(g, "p95", d->p95);
+    wc_json_knum(g, "mean", d->mean);
+    wc_json_knum(g, "sd", d->sd);
+    wc_json_obj_end(g);
+}
+
+static void emit_eigen(wc_json *g, const calibrate_match *cm) {
+    if (!cm->eigen_ok) {
+        wc_json_null(g);
+        return;
+    }
+    wc_json_arr(g);
+    for (int k = 0; k < CALIBRATE_NEIGEN; k++) {
+        wc_json_obj(g);
+        wc_json_kint(g, "mode", k + 1);
+        wc_json_key(g, "a");
+        emit_dist(g, &cm->a[k]);
+        wc_json_key(g, "b");
+        emit_dist(g, &cm->b[k]);
+        wc_json_knum(g, "ks_distance", cm->ks[k]);
+        wc_json_obj_end(g);
+    }
+    wc_json_arr_end(g);
+}
+
+static void emit_json(wc_json *g, const calibrate_gait *m) {
+    wc_json_obj(g);
+    wc_json_key(g, "file"); wc_json_str(g, m->file);
     wc_json_key(g, "worm"); wc_json_str(g, m->worm);
-    wc_json_key(g, "frames_used"); wc_json_int(g, m->k.frames_used);
-    wc_json_key(g, "wave_direction"); wc_json_int(g, m->k.wave_direction);
+    wc_json_key(g, "frames_used"); wc_json_int(g, m->kin.frames_used);
+    wc_json_key(g, "wave_direction"); wc_json_int(g, m->kin.wave_direction);
     for (int i = 0; i < NROWS; i++) {
         wc_json_key(g, k_rows[i].name);
-        wc_json_num(g, get(&m->k, &k_rows[i]));
+        wc_json_num(g, get(&m->kin, &k_rows[i]));
     }
     wc_json_obj_end(g);
 }
@@ -164,24 +144,39 @@ int cmd_compare(int argc, char **argv) {
     if (prc >= 0) return prc;
     const char *files[2] = {args.pos[0], args.pos[1]};
     cli_args_free(&args);
-    const char *const *worms = o.worm, *basis = o.basis;
-    const int json = o.json, max_frames = o.max_frames;
-    measured m[2];
+    const char *const *worms = o.worm;
+    /* the eigenworm basis: --basis, else beside an input, else ../shared's (none: skipped) */
+    char bpath[4096];
+    calibrate_basis basis = {0};
+    char err[2048] = "";
+    int have_basis = calibrate_basis_find(o.basis, files, 2, bpath, sizeof bpath) == WC_OK &&
+                     calibrate_basis_load(bpath, &basis, err, sizeof err) == WC_OK;
+    if (o.basis && !have_basis) {
+        fprintf(stderr, "wormcrawl compare: %s\n", err[0] ? err : "--basis: cannot read the basis");
+        return CLI_EXIT_RUNTIME;
+    }
+    calibrate_gait m[2];
     memset(m, 0, sizeof m);
     for (int k = 0; k < 2; k++) {
-        if (measure_file(files[k], worms[k], max_frames, basis, &m[k])) {
-            fprintf(stderr, "wormcrawl compare: %s\n", m[k].err);
-            sim_kymogram_free(&m[0].kymo);
+        io_read_def rd = io_read_default_def();
+        rd.worm = worms[k];
+        rd.max_frames = o.max_frames;
+        rd.eigen_basis = o.basis;
+        if (calibrate_measure_file(files[k], &rd, have_basis ? &basis : NULL, &m[k], err, sizeof err) != WC_OK) {
+            fprintf(stderr, "wormcrawl compare: %s\n", err);
+            calibrate_gait_free(&m[0]);
+            calibrate_basis_free(&basis);
             return CLI_EXIT_RUNTIME;
         }
     }
-    /* B slid over A in time; at least half of the shorter recording must overlap */
-    sim_kymo_match km;
+    const int json = o.json;
+    /* B slid over A in time (at least half of the shorter recording overlapping); eigenworms */
+    calibrate_match cm;
     char kerr[512] = "";
-    if (sim_kymogram_correlate(&m[0].kymo, &m[1].kymo, 0.5, &km, kerr, sizeof kerr))
-        fprintf(stderr, "wormcrawl compare: kymogram correlation: %s\n", kerr);
-    sim_kymogram_free(&m[0].kymo);
-    sim_kymogram_free(&m[1].kymo);
+    calibrate_compare(&m[0], &m[1], &cm, kerr, sizeof kerr);
+    if (!cm.kymo_ok) fprintf(stderr, "wormcrawl compare: %s\n", kerr);
+    const sim_kymo_match km = cm.kymo;
+    int status = CLI_EXIT_OK;
     if (json) {
         cli_json cj;
         wc_json *g = cli_json_open(&cj);
@@ -192,19 +187,25 @@ int cmd_compare(int argc, char **argv) {
         emit_json(g, &m[1]);
         wc_json_key(g, "kymogram");
         emit_match(g, &km);
+        wc_json_key(g, "eigenworms");
+        emit_eigen(g, &cm);
         wc_json_obj_end(g);
-        return cli_json_close(&cj, stdout) ? CLI_EXIT_RUNTIME : CLI_EXIT_OK;
+        status = cli_json_close(&cj, stdout) ? CLI_EXIT_RUNTIME : CLI_EXIT_OK;
+        calibrate_gait_free(&m[0]);
+        calibrate_gait_free(&m[1]);
+        calibrate_basis_free(&basis);
+        return status;
     }
     printf("%-36s %16s %16s %10s\n", "measure", "A", "B", "B/A");
     printf("%-36s %16.16s %16.16s\n", "file", wc_path_base(files[0]), wc_path_base(files[1]));
     printf("%-36s %16s %16s\n", "worm", m[0].worm, m[1].worm);
-    printf("%-36s %16d %16d\n", "frames_used", m[0].k.frames_used, m[1].k.frames_used);
+    printf("%-36s %16d %16d\n", "frames_used", m[0].kin.frames_used, m[1].kin.frames_used);
     printf("%-36s %16s %16s\n", "wave_direction",
-           m[0].k.wave_direction > 0 ? "head->tail" : m[0].k.wave_direction < 0 ? "tail->head" : "-",
-           m[1].k.wave_direction > 0 ? "head->tail" : m[1].k.wave_direction < 0 ? "tail->head" : "-");
+           m[0].kin.wave_direction > 0 ? "head->tail" : m[0].kin.wave_direction < 0 ? "tail->head" : "-",
+           m[1].kin.wave_direction > 0 ? "head->tail" : m[1].kin.wave_direction < 0 ? "tail->head" : "-");
     for (int i = 0; i < NROWS; i++) {
         char a[32], b[32], q[32];
-        double va = get(&m[0].k, &k_rows[i]), vb = get(&m[1].k, &k_rows[i]);
+        double va = get(&m[0].kin, &k_rows[i]), vb = get(&m[1].kin, &k_rows[i]);
         cell(a, sizeof a, k_rows[i].fmt, va);
         cell(b, sizeof b, k_rows[i].fmt, vb);
         cell(q, sizeof q, "%.3g", va != 0 ? vb / va : NAN);
@@ -218,5 +219,16 @@ int cmd_compare(int argc, char **argv) {
     cell(h, sizeof h, "%.3g", km.head_tail_rms_L);
     printf("kymogram correlation %s (B %s s later than A, %s s overlap); RMS difference: curvature %s /L, "
            "head-tail distance %s L\n", c, l, ov, d, h);
-    return CLI_EXIT_OK;
+    if (cm.eigen_ok) {
+        printf("eigenworm amplitudes (rad): median [5 %%, 95 %%] of A and B, Kolmogorov-Smirnov distance\n");
+        for (int k = 0; k < CALIBRATE_NEIGEN; k++)
+            printf("  a%d  A %+7.3f [%+7.3f, %+7.3f]  B %+7.3f [%+7.3f, %+7.3f]  KS %.3f\n", k + 1, cm.a[k].p50,
+                   cm.a[k].p05, cm.a[k].p95, cm.b[k].p50, cm.b[k].p05, cm.b[k].p95, cm.ks[k]);
+    } else {
+        printf("eigenworm amplitudes: SKIP: no eigenworm basis (give --basis eigenWorms.mat)\n");
+    }
+    calibrate_gait_free(&m[0]);
+    calibrate_gait_free(&m[1]);
+    calibrate_basis_free(&basis);
+    return status;
 }

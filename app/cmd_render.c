@@ -59,7 +59,8 @@ static const cli_opt k_opts[] = {
      .help = "follow camera: width shown, um (default 2.2 body lengths)"},
     {"--compare", NULL, "OTHER", CLI_STR, O(compare), .flags = CLI_NONEMPTY, .expect = "path",
      .help = "a second recording or run directory; its first frame is aligned\n"
-             "with INPUT's first frame"},
+             "with INPUT's first frame; each worm's centre-of-mass path so far is\n"
+             "drawn in its panel (INPUT blue, OTHER orange; not with --path)"},
     {"--compare-mode", NULL, "side|overlay", CLI_CHOICE, O(overlay), .choices = "side|overlay",
      .help = "two panels (default) or both worms in one panel"},
     {"--path", NULL, "PRED.csv", CLI_STR, O(path_csv), .flags = CLI_NONEMPTY, .expect = "file name",

@@ -14,6 +14,7 @@
 
 int cmd_run(int argc, char **argv);     /* simulate a scene (app/cmd_run.c) */
 int cmd_compare(int argc, char **argv); /* kinematic measures of two recordings (app/cmd_compare.c) */
+int cmd_calibrate(int argc, char **argv); /* a scene's muscle drive fitted to a recording (app/cmd_calibrate.c) */
 
 /* The subcommands (one file each: app/cmd_<name>.c, declared in commands_priv.h). One row each; the
  * {NULL} row ends the table. */
@@ -24,6 +25,7 @@ static const wc_command k_commands[] = {
     {"render", cmd_render, "render a worm to an MP4 movie or PNG frames (offscreen OpenGL)"},
     {"run", cmd_run, "simulate a worm scene (ODE body, muscles, RFT drag) to WCON + summary"},
     {"compare", cmd_compare, "kinematic measures of two recordings side by side"},
+    {"calibrate", cmd_calibrate, "fit a scene's muscle drive to a recording's gait (writes the scene)"},
     {"sweep", cmd_sweep, "simulate a scene over swept drag ratios / scene keys (CSV table, plot)"},
     {"merge", cmd_merge, "join the --shard tables of sweep or fit into one"},
     {"convert", cmd_convert, "convert a recording to WCON, CSV skeletons or Tierpsy-style HDF5"},

@@ -165,6 +165,9 @@ int io_read_wcon(const char *path, const io_read_def *def, io_recording *rec, ch
 int io_read_wt2_mat(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
 int io_read_tierpsy(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
 int io_read_eigenworm(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
+/* The eigenworm basis of an eigenWorms.mat (variable eigenWorms, nbasis x nangles): *e
+ * [nbasis * nangles] row-major (malloc'd). Under io's HDF5/matio lock. */
+int io_read_eigen_basis(const char *path, double **e, int *nbasis, int *nangles, char *err, size_t errlen);
 int io_read_npy_kymogram(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
 /* Body length, um, given to posture-only records whose file has none (eigenworm amplitudes,
  * elegansbot kymograms): io_worm.length_um = this and metadata "body_length_is_default": true. */

@@ -510,6 +510,40 @@ static int read_basis(const char *bpath, double **E, size_t *nb, size_t *na, cha
     return WC_OK;
 }
 
+int io_read_eigen_basis(const char *path, double **e, int *nbasis, int *nangles, char *err, size_t errlen) {
+    *e = NULL;
+    *nbasis = *nangles = 0;
+    if (!path) return wc_fail(WC_EARG, err, errlen, "io_read_eigen_basis: no file given");
+    double *E = NULL;
+    size_t nb = 0, na = 0;
+    int rc = io_hdf5_load(err, errlen); /* HDF5 and libmatio are opened on first use */
+    if (rc == WC_OK) rc = io_matio_load(err, errlen);
+    if (rc != WC_OK) return rc;
+    io_hdf5_lock();
+    h5_quiet q;
+    quiet_begin(&q);
+    rc = read_basis(path, &E, &nb, &na, err, errlen);
+    quiet_end(&q);
+    io_hdf5_unlock();
+    if (rc) return rc;
+    if (nb > 1000 || na > 100000) {
+        free(E);
+        return wc_fail(WC_EVALUE, err, errlen, "%s: eigenWorms: %zu x %zu is not an eigenworm basis", path, nb, na);
+    }
+    double *R = malloc(nb * na * sizeof *R);
+    if (!R) {
+        free(E);
+        return wc_fail(WC_ENOMEM, err, errlen, "%s: out of memory", path);
+    }
+    for (size_t r = 0; r < nb; r++) /* MATLAB's column-major to row-major */
+        for (size_t c = 0; c < na; c++) R[r * na + c] = E[c * nb + r];
+    free(E);
+    *e = R;
+    *nbasis = (int)nb;
+    *nangles = (int)na;
+    return WC_OK;
+}
+
 int io_read_eigenworm(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     return io_locked_read(io_read_eigenworm_unlocked, path, def, rec, err, errlen);
 }

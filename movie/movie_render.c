@@ -273,6 +273,24 @@ static void job_cameras(job *j) {
 }
 
 /* The scene description of output frame k at recording time ts (cameras not yet set). */
+/* Frames of s at or before time t (binary search: times increase). */
+static int frames_upto(const movie_source *s, double t) {
+    int lo = 0, hi = s->nframes;
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (s->t[mid] <= t) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+/* A comparison's centroid path so far (none for posture-only input: it has no lab path). */
+static void add_centroid_path(render_panel *pan, const movie_source *s, double t, const uint8_t rgb[3]) {
+    if (s->posture_only || pan->npaths >= RENDER_MAX_PATHS) return;
+    render_path *pa = &pan->paths[pan->npaths++];
+    *pa = (render_path){frames_upto(s, t), s->cx, s->cy, {rgb[0], rgb[1], rgb[2]}, 2.0};
+}
+
 static void compose(job *j, double ts, render_frame_desc *f) {
     const movie_source *a = j->a, *b = j->b;
     *f = render_default_frame();
@@ -310,6 +328,12 @@ static void compose(job *j, double ts, render_frame_desc *f) {
         p1->label = fb >= 0 ? b->label[fb] : "no skeleton";
     } else {
         p0->title = j->both;
+    }
+    /* each worm's centre-of-mass path so far, in its own panel (or both in one): A blue, B orange */
+    if (!(pp && pp->n > 0)) {
+        const uint8_t blue[3] = {40, 90, 200}, orange[3] = {230, 120, 20};
+        add_centroid_path(p0, a, ts, blue);
+        add_centroid_path(pc, b, ts + j->cmp_shift, orange);
     }
 }
 

@@ -353,6 +353,29 @@ typedef struct sim_kymo_match {
 int sim_kymogram_correlate(const sim_kymogram *a, const sim_kymogram *b, double min_overlap_frac,
                            sim_kymo_match *out, char *err, size_t errlen);
 
+/* ---- eigenworm amplitudes and distributions (sim_eigen.c) ----------------------------------- */
+
+/* Eigenworm amplitudes of every usable frame (Stephens et al. 2008): the skeleton's tangent
+ * angles, unwrapped along the body, their mean removed, projected on the first nmodes rows of
+ * basis (nbasis x nangles, row-major, orthonormal rows). A skeleton of nangles + 1 points uses its
+ * own segments; one of another size is resampled to 49 points uniform in arclength (then nangles
+ * must be 48). Frames with NaN are skipped. *amps [*nused * nmodes] (malloc'd), frame-major. */
+int sim_eigen_amplitudes(const double *x, const double *y, int nframes, int npts, const double *basis,
+                         int nbasis, int nangles, int nmodes, double **amps, int *nused, char *err,
+                         size_t errlen);
+
+/* A sample's distribution: count, mean, standard deviation and quantiles (type 7). */
+typedef struct sim_dist {
+    int n;
+    double mean, sd, p05, p25, p50, p75, p95;
+} sim_dist;
+
+/* The distribution of the finite values v[i * stride], i < n. */
+void sim_dist_of(const double *v, int n, int stride, sim_dist *out);
+/* Two-sample Kolmogorov-Smirnov distance (largest difference of the empirical distribution
+ * functions, 0..1) of a[i * sa], i < na and b[j * sb], j < nb; NaN when either is empty. */
+double sim_ks_distance(const double *a, int na, int sa, const double *b, int nb, int sb);
+
 /* Direction of the body axis of one skeleton (head first): the angle of the sum of the unit
  * tangents over the middle 80 % of the body, pointing to the head, rad in (-pi, pi]. */
 double sim_skeleton_heading(const double *x, const double *y, int npts);

@@ -538,6 +538,54 @@ static void t_medium_from_input(void **state) {
     unlink(scene);
 }
 
+/* render --compare: each panel draws its worm's centre-of-mass path so far (INPUT blue, OTHER
+ * orange, exact colours at the line's core); a single worm draws none. */
+static int count_rgb(const unsigned char *img, int w, int h, int x0, int x1, const unsigned char rgb[3]) {
+    int n = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = x0; x < x1; x++) n += memcmp(img + ((size_t)y * w + x) * 3, rgb, 3) == 0;
+    (void)h;
+    return n;
+}
+
+static void t_compare_paths(void **state) {
+    (void)state;
+    char scene[1024], rundir[1024], png[1024], cmd[4096], args[4096], *msg = NULL;
+    snprintf(scene, sizeof scene, "%s", tu_tmppath("render_paths.scene"));
+    snprintf(rundir, sizeof rundir, "%s", tu_tmppath("render_paths_run"));
+    snprintf(png, sizeof png, "%s", tu_tmppath("render_paths.png"));
+    const char *text = "[scene]\nname = p\n[run]\nduration_s = 3\n";
+    assert_int_equal(tu_write_file(scene, text, strlen(text)), 0);
+    rm_rf(rundir);
+    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' -q 2>&1", tu_cli(), scene, rundir);
+    assert_int_equal(tu_run(cmd, NULL), 0);
+    const unsigned char blue[3] = {40, 90, 200}, orange[3] = {230, 120, 20};
+    snprintf(args, sizeof args, "'%s' --compare '%s' -o '%s' --from 2.9 --size 320x240 --camera plate --quiet", rundir,
+             rundir, png);
+    assert_int_equal(run_render(args, &msg), 0);
+    free(msg);
+    int w = 0, h = 0;
+    unsigned char *img = read_png(png, &w, &h);
+    assert_non_null(img);
+    int bl = count_rgb(img, w, h, 0, w / 2, blue), br = count_rgb(img, w, h, w / 2, w, blue);
+    int ol = count_rgb(img, w, h, 0, w / 2, orange), orr = count_rgb(img, w, h, w / 2, w, orange);
+    print_message("paths: blue %d px left, %d right; orange %d left, %d right\n", bl, br, ol, orr);
+    assert_true(bl > 10 && orr > 10);
+    assert_int_equal(br, 0);
+    assert_int_equal(ol, 0);
+    free(img);
+    snprintf(args, sizeof args, "'%s' -o '%s' --from 2.9 --size 320x240 --camera plate --quiet", rundir, png);
+    assert_int_equal(run_render(args, &msg), 0);
+    free(msg);
+    img = read_png(png, &w, &h);
+    assert_non_null(img);
+    assert_int_equal(count_rgb(img, w, h, 0, w, blue) + count_rgb(img, w, h, 0, w, orange), 0);
+    free(img);
+    unlink(png);
+    rm_rf(rundir);
+    unlink(scene);
+}
+
 static void t_help(void **state) {
     (void)state;
     char *msg = NULL;
@@ -554,7 +602,7 @@ int main(void) {
         cmocka_unit_test(t_mp4_frames),        cmocka_unit_test(t_recorded_worm),
         cmocka_unit_test(t_scene_input),       cmocka_unit_test(t_help),
         cmocka_unit_test(t_run_movie),        cmocka_unit_test(t_osmesa_missing),
-        cmocka_unit_test(t_compare_keeps_labels), cmocka_unit_test(t_medium_from_input),
+        cmocka_unit_test(t_compare_keeps_labels), cmocka_unit_test(t_medium_from_input), cmocka_unit_test(t_compare_paths),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

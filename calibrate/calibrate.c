@@ -1,0 +1,373 @@
+/* calibrate.c — gaits measured from postures, compared, and a scene's muscle drive fitted to one
+ * (calibrate.h). In stages: measure (kinematics, kymogram, amplitude profile, eigenworms),
+ * compare (kymogram correlation, eigenworm distributions), fit (initial drive from the target,
+ * then simulate - measure - correct until the simulated gait is the target's). */
+#define _POSIX_C_SOURCE 200809L
+#include "calibrate/calibrate.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define WC_PI 3.14159265358979323846
+
+/* ---- basis ------------------------------------------------------------------------------------ */
+
+int calibrate_basis_load(const char *path, calibrate_basis *b, char *err, size_t errlen) {
+    memset(b, 0, sizeof *b);
+    return io_read_eigen_basis(path, &b->e, &b->nbasis, &b->nangles, err, errlen);
+}
+
+void calibrate_basis_free(calibrate_basis *b) {
+    free(b->e);
+    memset(b, 0, sizeof *b);
+}
+
+int calibrate_basis_find(const char *given, const char *const *inputs, int n, char *out, size_t outlen) {
+    if (given) {
+        snprintf(out, outlen, "%s", given);
+        return access(given, R_OK) == 0 ? WC_OK : WC_EOPEN;
+    }
+    for (int i = 0; i < n; i++) {
+        if (!inputs[i]) continue;
+        const char *slash = strrchr(inputs[i], '/');
+        int dl = slash ? (int)(slash - inputs[i]) : 0;
+        snprintf(out, outlen, "%.*s%seigenWorms.mat", dl, inputs[i], slash ? "/" : "");
+        if (access(out, R_OK) == 0) return WC_OK;
+    }
+    snprintf(out, outlen, "../shared/data/eigenworms/eigenWorms.mat");
+    if (access(out, R_OK) == 0) return WC_OK;
+    out[0] = 0;
+    return WC_EOPEN;
+}
+
+/* ---- measuring a gait ------------------------------------------------------------------------- */
+
+void calibrate_gait_free(calibrate_gait *g) {
+    sim_kymogram_free(&g->kymo);
+    free(g->eigen);
+    memset(g, 0, sizeof *g);
+}
+
+/* The curvature amplitude profile along the body: at each body position the amplitude of the
+ * curvature's component at the gait's frequency f (complex demodulation, 2/n |sum (kappa - mean)
+ * e^(-2 pi i f t)|) in consecutive windows of 4 periods, RMS over the windows (a frequency that
+ * drifts over a long recording stays in phase within a window); and its least-squares line over
+ * s = 0.1..0.9. At one frequency, not the RMS of all of the curvature: a tracked skeleton's
+ * curvature carries noise at every frequency (CB4853: 12.4 /L RMS-based against 6.2 /L at the
+ * undulation frequency). */
+static void amplitude_profile(calibrate_gait *g) {
+    const sim_kymogram *k = &g->kymo;
+    int nb = k->nbody < CALIBRATE_NPROFILE ? k->nbody : CALIBRATE_NPROFILE;
+    double f = g->kin.frequency_hz, win = 4.0 / f;
+    if (k->nframes > 1 && k->t[k->nframes - 1] - k->t[0] < win) win = k->t[k->nframes - 1] - k->t[0] + 1e-9;
+    double acc[CALIBRATE_NPROFILE] = {0};
+    int nwin = 0;
+    for (int f0 = 0; f0 < k->nframes && isfinite(win);) {
+        int f1 = f0;
+        while (f1 < k->nframes && k->t[f1] < k->t[f0] + win) f1++;
+        int n = f1 - f0;
+        if (n >= 8 && k->t[f1 - 1] - k->t[f0] >= 0.75 * win) {
+            for (int i = 0; i < nb; i++) {
+                double m = 0, re = 0, im = 0;
+                for (int q = f0; q < f1; q++) m += k->kappa[(size_t)q * k->nbody + i];
+                m /= n;
+                for (int q = f0; q < f1; q++) {
+                    double v = k->kappa[(size_t)q * k->nbody + i] - m, ph = 2 * WC_PI * f * (k->t[q] - k->t[f0]);
+                    re += v * cos(ph);
+                    im -= v * sin(ph);
+                }
+                double a = 2.0 / n * hypot(re, im);
+                acc[i] += a * a;
+            }
+            nwin++;
+        }
+        f0 = f1 > f0 ? f1 : f0 + 1;
+    }
+    double S = 0, Ss = 0, Sss = 0, Sa = 0, Ssa = 0;
+    int n = 0;
+    for (int i = 0; i < nb; i++) {
+        double s = (i + 1.0) / (k->nbody + 1.0), a = nwin ? sqrt(acc[i] / nwin) : NAN;
+        g->profile_s[i] = s;
+        g->profile_per_L[i] = a;
+        if (s < 0.1 - 1e-9 || s > 0.9 + 1e-9 || !isfinite(a)) continue;
+        S += 1;
+        Ss += s;
+        Sss += s * s;
+        Sa += a;
+        Ssa += s * a;
+        n++;
+    }
+    double det = S * Sss - Ss * Ss;
+    double slope = det > 0 ? (S * Ssa - Ss * Sa) / det : 0, icpt = n ? (Sa - slope * Ss) / S : NAN;
+    g->amp_head_per_L = icpt;
+    g->amp_tail_per_L = icpt + slope;
+    g->amp_mean_per_L = n ? Sa / S : NAN;
+}
+
+int calibrate_measure(const double *t, const double *x, const double *y, int nframes, int npts,
+                      int posture_only, const calibrate_basis *basis, calibrate_gait *out, char *err,
+                      size_t errlen) {
+    memset(out, 0, sizeof *out);
+    out->length_known = 1;
+    /* the undulation, not the slow posture changes of turns, reversals and pauses that dominate a
+     * long recording's spectrum: frequencies from 0.15 Hz (crawling worms undulate at 0.2-2 Hz) */
+    sim_kin_def kd = sim_kinematics_default_def();
+    kd.fmin_hz = CALIBRATE_FMIN_HZ;
+    int rc = sim_kinematics_measure(t, x, y, nframes, npts, posture_only, &kd, &out->kin, err, errlen);
+    if (rc == WC_OK) rc = sim_kymogram_compute(t, x, y, nframes, npts, NULL, &out->kymo, err, errlen);
+    if (rc == WC_OK && out->kymo.nframes < 2)
+        rc = wc_fail(WC_EVALUE, err, errlen, "%d usable frames: too few to measure a gait", out->kymo.nframes);
+    if (rc == WC_OK) amplitude_profile(out);
+    if (rc == WC_OK && basis && basis->e) {
+        if (basis->nbasis < CALIBRATE_NEIGEN)
+            rc = wc_fail(WC_EVALUE, err, errlen, "eigenworm basis: %d rows, %d needed", basis->nbasis, CALIBRATE_NEIGEN);
+        else
+            rc = sim_eigen_amplitudes(x, y, nframes, npts, basis->e, basis->nbasis, basis->nangles, CALIBRATE_NEIGEN,
+                                      &out->eigen, &out->neigen, err, errlen);
+    }
+    if (rc != WC_OK) calibrate_gait_free(out);
+    return rc;
+}
+
+int calibrate_measure_file(const char *path, const io_read_def *rdef, const calibrate_basis *basis,
+                           calibrate_gait *out, char *err, size_t errlen) {
+    memset(out, 0, sizeof *out);
+    io_read_def rd = rdef ? *rdef : io_read_default_def();
+    io_recording rec;
+    int rc = io_read(path, &rd, &rec, err, errlen);
+    if (rc != WC_OK) return rc; /* the reader's own code and message */
+    int wi = -1;
+    for (int i = 0; i < rec.nworms && wi < 0; i++)
+        if ((!rd.worm || strcmp(rec.worms[i].id, rd.worm) == 0) && rec.worms[i].holds == IO_HOLDS_SKELETON &&
+            rec.worms[i].npts >= 3)
+            wi = i;
+    if (wi < 0) {
+        io_recording_free(&rec);
+        if (rd.worm) return wc_fail(WC_EARG, err, errlen, "%s: no worm '%s' with skeletons", path, rd.worm);
+        return wc_fail(WC_EVALUE, err, errlen, "%s: no worm with skeletons (midlines) to measure", path);
+    }
+    const io_worm *w = &rec.worms[wi];
+    char why[1024] = "";
+    rc = calibrate_measure(w->t, w->x, w->y, w->nframes, w->npts, w->posture_only, basis, out, why, sizeof why);
+    if (rc != WC_OK) {
+        wc_fail(rc, err, errlen, "%s: worm %s: %s", path, w->id, why);
+    } else {
+        snprintf(out->file, sizeof out->file, "%s", path);
+        snprintf(out->worm, sizeof out->worm, "%s", w->id);
+        out->length_known = !rec.posture_units; /* eigenworm amplitudes, kymograms: a default length */
+    }
+    io_recording_free(&rec);
+    return rc;
+}
+
+/* ---- comparing two gaits ---------------------------------------------------------------------- */
+
+int calibrate_compare(const calibrate_gait *a, const calibrate_gait *b, calibrate_match *out, char *err,
+                      size_t errlen) {
+    memset(out, 0, sizeof *out);
+    char why[512] = "";
+    out->kymo_ok = sim_kymogram_correlate(&a->kymo, &b->kymo, 0.5, &out->kymo, why, sizeof why) == WC_OK;
+    if (!out->kymo_ok) {
+        out->kymo.correlation = out->kymo.lag_s = out->kymo.overlap_s = NAN;
+        out->kymo.rms_diff_per_L = out->kymo.head_tail_rms_L = NAN;
+        if (err && errlen) snprintf(err, errlen, "kymogram correlation: %s", why);
+    }
+    out->eigen_ok = a->neigen > 0 && b->neigen > 0;
+    for (int m = 0; m < CALIBRATE_NEIGEN; m++) {
+        if (!out->eigen_ok) {
+            out->ks[m] = NAN;
+            continue;
+        }
+        sim_dist_of(a->eigen + m, a->neigen, CALIBRATE_NEIGEN, &out->a[m]);
+        sim_dist_of(b->eigen + m, b->neigen, CALIBRATE_NEIGEN, &out->b[m]);
+        out->ks[m] = sim_ks_distance(a->eigen + m, a->neigen, CALIBRATE_NEIGEN, b->eigen + m, b->neigen, CALIBRATE_NEIGEN);
+    }
+    return WC_OK;
+}
+
+/* ---- fitting the drive ------------------------------------------------------------------------ */
+
+calibrate_def calibrate_default_def(void) {
+    calibrate_def d;
+    memset(&d, 0, sizeof d);
+    d.max_iterations = 8;
+    d.tolerance = 0.01;
+    return d;
+}
+
+void calibrate_result_free(calibrate_result *r) {
+    calibrate_gait_free(&r->sim);
+    memset(r, 0, sizeof *r);
+}
+
+/* Apply a formatted assignment to sc; the message names the key. */
+static int set(scene *sc, char *err, size_t errlen, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+static int set(scene *sc, char *err, size_t errlen, const char *fmt, ...) {
+    char a[SCENE_PATH_MAX + 128];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(a, sizeof a, fmt, ap);
+    va_end(ap);
+    return scene_set(sc, a, err, errlen);
+}
+
+/* The drive into the scene: both waves (forward and reversal), the direction's event. */
+static int put_drive(scene *sc, const calibrate_result *r, char *err, size_t errlen) {
+    int rc = WC_OK;
+    const char *wave[2] = {"forward", "reversal"};
+    for (int w = 0; w < 2 && rc == WC_OK; w++) {
+        rc = set(sc, err, errlen, "%s.frequency_hz=%.6g", wave[w], r->frequency_hz);
+        if (rc == WC_OK) rc = set(sc, err, errlen, "%s.wavelength_L=%.6g", wave[w], r->wavelength_L);
+        if (rc == WC_OK) rc = set(sc, err, errlen, "%s.amplitude_per_L=%.6g", wave[w], r->amplitude_per_L);
+        if (rc == WC_OK) rc = set(sc, err, errlen, "%s.tail_ratio=%.6g", wave[w], r->tail_ratio);
+    }
+    if (rc == WC_OK) rc = set(sc, err, errlen, "timeline.events=0 %s", r->direction < 0 ? "reversal" : "forward");
+    return rc;
+}
+
+static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+
+/* Largest relative difference of the fitted measures of g from the target's. */
+static double fit_error(const calibrate_gait *g, const calibrate_gait *t) {
+    double e[4] = {g->kin.frequency_hz / t->kin.frequency_hz - 1,
+                   g->kin.wavelength_body_lengths / t->kin.wavelength_body_lengths - 1,
+                   g->amp_head_per_L / t->amp_head_per_L - 1, g->amp_tail_per_L / t->amp_tail_per_L - 1};
+    double m = 0;
+    for (int i = 0; i < 4; i++) m = isfinite(e[i]) ? fmax(m, fabs(e[i])) : INFINITY;
+    return m;
+}
+
+/* Simulate sc for `seconds` and measure its gait after the first `skip_s` (the start from a
+ * straight body). */
+static int simulate(const scene *sc, double seconds, double skip_s, calibrate_gait *g, char *err, size_t errlen) {
+    scene_run_def rd = scene_run_default_def();
+    rd.seconds = seconds;
+    rd.measure = 0;
+    scene_result res;
+    memset(&res, 0, sizeof res);
+    int rc = scene_run(sc, &rd, &res, err, errlen);
+    if (rc != WC_OK) return rc;
+    const sim_recording *r = &res.rec;
+    int f0 = 0;
+    while (f0 < r->nframes - 2 && r->t[f0] < r->t[0] + skip_s) f0++;
+    size_t off = (size_t)f0 * r->npts;
+    char why[1024] = "";
+    rc = calibrate_measure(r->t + f0, r->x + off, r->y + off, r->nframes - f0, r->npts, 0, NULL, g, why, sizeof why);
+    if (rc != WC_OK) wc_fail(rc, err, errlen, "simulated gait: %s", why);
+    scene_result_free(&res);
+    return rc;
+}
+
+int calibrate_gait_of_scene(const scene *sc, const calibrate_basis *basis, calibrate_gait *out, char *err,
+                            size_t errlen) {
+    memset(out, 0, sizeof *out);
+    scene_run_def rd = scene_run_default_def();
+    rd.measure = 0;
+    scene_result res;
+    memset(&res, 0, sizeof res);
+    int rc = scene_run(sc, &rd, &res, err, errlen);
+    if (rc != WC_OK) return rc;
+    const sim_recording *r = &res.rec;
+    rc = calibrate_measure(r->t, r->x, r->y, r->nframes, r->npts, 0, basis, out, err, errlen);
+    scene_result_free(&res);
+    if (rc == WC_OK) snprintf(out->worm, sizeof out->worm, "%s", "simulated");
+    return rc;
+}
+
+int calibrate_fit(const calibrate_gait *t, const calibrate_def *def, calibrate_result *out, char *err,
+                  size_t errlen) {
+    memset(out, 0, sizeof *out);
+    calibrate_def d = def ? *def : calibrate_default_def();
+    if (d.max_iterations < 1) d.max_iterations = 1;
+    const sim_kinematics *k = &t->kin;
+    const char *name = t->file[0] ? t->file : "recording";
+    if (!(k->frequency_hz > 0) || !(k->wavelength_body_lengths > 0))
+        return wc_fail(WC_EVALUE, err, errlen, "%s: no undulation to fit (frequency %g Hz, wavelength %g L)", name,
+                       k->frequency_hz, k->wavelength_body_lengths);
+    if (!(t->amp_head_per_L > 0) || !(t->amp_tail_per_L > 0))
+        return wc_fail(WC_EVALUE, err, errlen,
+                       "%s: the curvature amplitude profile is not positive along the body (head %.3g, tail %.3g /L)",
+                       name, t->amp_head_per_L, t->amp_tail_per_L);
+    scene *sc = malloc(sizeof *sc);
+    if (!sc) return wc_fail(WC_ENOMEM, err, errlen, "calibrate: out of memory");
+    if (d.base) *sc = *d.base;
+    else scene_default(sc);
+    int rc = set(sc, err, errlen, "proprio.enabled=0");
+    if (rc == WC_OK && d.medium) rc = set(sc, err, errlen, "drag.medium=%s", d.medium);
+    if (rc == WC_OK && t->length_known && k->length_um > 0) rc = set(sc, err, errlen, "body.length_um=%.6g", k->length_um);
+    if (rc != WC_OK) {
+        free(sc);
+        return rc;
+    }
+    /* first guess: the target's wave, the amplitude raised by the muscles' first-order lag */
+    double f = k->frequency_hz, tau = sc->neuro.muscle.tau_s;
+    double lag = sc->neuro.muscle.compensate ? 1.0 : sqrt(1 + pow(2 * WC_PI * f * tau, 2));
+    out->direction = k->wave_direction < 0 ? -1 : 1;
+    out->frequency_hz = f;
+    out->wavelength_L = k->wavelength_body_lengths;
+    double ah = t->amp_head_per_L * lag, at = t->amp_tail_per_L * lag;
+    double seconds = d.seconds > 0 ? d.seconds : fmax(10.0, 6.0 / f), skip = fmin(2.0, 1.0 / f);
+    double best = INFINITY;
+    calibrate_result bestr;
+    memset(&bestr, 0, sizeof bestr);
+    for (int it = 0; it < d.max_iterations; it++) {
+        out->amplitude_per_L = ah;
+        out->tail_ratio = clampd(at / ah, 0, 10);
+        rc = put_drive(sc, out, err, errlen);
+        calibrate_gait g;
+        memset(&g, 0, sizeof g);
+        if (rc == WC_OK) rc = simulate(sc, seconds, skip, &g, err, errlen);
+        if (rc != WC_OK) break;
+        out->iterations = it + 1;
+        double e = fit_error(&g, t);
+        if (e < best) { /* keep the best drive so far (and its gait) */
+            best = e;
+            calibrate_gait_free(&bestr.sim);
+            bestr = *out;
+            bestr.sim = g;
+            bestr.max_rel_error = e;
+        } else {
+            calibrate_gait_free(&g);
+        }
+        if (!isfinite(best)) {
+            rc = wc_fail(WC_EVALUE, err, errlen, "%s: the simulated gait could not be measured (no undulation)", name);
+            break;
+        }
+        if (e <= d.tolerance) break;
+        const calibrate_gait *s = &bestr.sim; /* correct from the best run: no drifting away */
+        out->frequency_hz = bestr.frequency_hz * clampd(k->frequency_hz / s->kin.frequency_hz, 0.5, 2);
+        out->wavelength_L = bestr.wavelength_L * clampd(k->wavelength_body_lengths / s->kin.wavelength_body_lengths, 0.5, 2);
+        ah = bestr.amplitude_per_L * clampd(t->amp_head_per_L / s->amp_head_per_L, 0.5, 2);
+        at = bestr.amplitude_per_L * bestr.tail_ratio * clampd(t->amp_tail_per_L / s->amp_tail_per_L, 0.5, 2);
+    }
+    if (rc == WC_OK && !isfinite(best)) rc = wc_fail(WC_EVALUE, err, errlen, "%s: no simulation could be measured", name);
+    if (rc == WC_OK) {
+        int iters = out->iterations;
+        *out = bestr;
+        out->iterations = iters;
+        out->converged = best <= d.tolerance;
+        rc = put_drive(sc, out, err, errlen);
+        double dur = d.duration_s > 0 ? d.duration_s : fmin(120.0, fmax(k->duration_s, seconds));
+        if (rc == WC_OK) rc = set(sc, err, errlen, "run.duration_s=%.6g", dur);
+        const char *base = wc_path_base(name);
+        if (rc == WC_OK) rc = set(sc, err, errlen, "scene.name=calibrated: %.50s", base);
+        if (rc == WC_OK)
+            rc = set(sc, err, errlen,
+                     "scene.description=muscle drive fitted to %.120s by wormcrawl calibrate (%d simulations, %.2g %% "
+                     "off)",
+                     base, iters, 100 * best);
+        if (rc == WC_OK) out->sc = *sc;
+    } else {
+        calibrate_gait_free(&bestr.sim);
+    }
+    if (rc != WC_OK) {
+        calibrate_gait_free(&out->sim);
+        memset(out, 0, sizeof *out);
+    }
+    free(sc);
+    return rc;
+}

@@ -1,0 +1,136 @@
+/* calibrate.h — a simulated worm fitted to a recorded one, and how two gaits compare: the
+ * pipelines behind `wormcrawl calibrate` and `wormcrawl compare`.
+ *
+ * A gait (calibrate_gait) is what is measured from a recording's postures, the same way for a
+ * recorded and a simulated worm: the kinematic measures of `run` (sim_kinematics_measure, the
+ * frequency searched from CALIBRATE_FMIN_HZ up: the turns and pauses of a long recording put
+ * more curvature power below 0.1 Hz than its undulation has), the
+ * curvature kymogram (sim_kymogram_compute), the curvature amplitude profile along the body
+ * (the amplitude of the curvature at the gait's frequency at each of the kymogram's 47 body
+ * positions, demodulated in windows of 4 periods, with a straight line fitted over s = 0.1..0.9)
+ * and, given an eigenworm basis, the amplitudes of the
+ * first four eigenworms in every frame (sim_eigen_amplitudes).
+ *
+ * calibrate_fit fits the muscle drive of a scene to a target gait: the prescribed travelling wave
+ * of neuro (frequency, wavelength, amplitude at the head and tail ratio: a linear profile along
+ * the body) in the recording's direction (head -> tail: a forward event; tail -> head: a reversal),
+ * with proprioception off. The drive is not the gait: muscles lag, the body's stiffness and the
+ * medium's drag resist, so the fit simulates the scene, measures the simulated gait exactly as the
+ * recording's, and corrects each drive parameter by the ratio of the target to the simulated
+ * value, until every one agrees within def.tolerance (typically 3-5 iterations). The speed and
+ * path then follow from the mechanics and the medium; they are not fitted.
+ *
+ * Errors: WC_OK or a negative WC_E* status (base/base.h) with a one-line message in err;
+ * a reader's or the simulator's own code passes through. Nothing here prints or exits.
+ */
+#ifndef WORMCRAWL_CALIBRATE_H
+#define WORMCRAWL_CALIBRATE_H
+
+#include <stddef.h>
+
+#include "base/base.h"
+#include "io/io.h"
+#include "scenes/scene.h"
+#include "sim/sim.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CALIBRATE_NEIGEN 4  /* eigenworm amplitudes measured per frame */
+#define CALIBRATE_NPROFILE 47 /* curvature amplitude samples along the body (the kymogram's) */
+#define CALIBRATE_FMIN_HZ 0.15 /* lowest undulation frequency looked for (sim_kin_def.fmin_hz) */
+
+/* An eigenworm basis: nbasis rows of nangles tangent-angle weights, row-major, orthonormal
+ * (eigenWorms.mat of Stephens et al. 2008 / Brown et al. 2013: 7 x 48). */
+typedef struct calibrate_basis {
+    int nbasis, nangles;
+    double *e; /* [nbasis * nangles] */
+} calibrate_basis;
+
+/* Read a basis (io_read_eigen_basis). */
+int calibrate_basis_load(const char *path, calibrate_basis *b, char *err, size_t errlen);
+void calibrate_basis_free(calibrate_basis *b);
+
+typedef struct calibrate_gait {
+    char file[4096];          /* where it was read from ("" = in memory) */
+    char worm[64];            /* worm id */
+    sim_kinematics kin;       /* run's and compare's measures */
+    int length_known;         /* 1 = length_um is the file's, 0 = a posture-only default */
+    double profile_s[CALIBRATE_NPROFILE];      /* body positions, L from the head */
+    double profile_per_L[CALIBRATE_NPROFILE];  /* curvature amplitude there, 1/L */
+    double amp_head_per_L, amp_tail_per_L;     /* the profile's line at s = 0 and s = 1, 1/L */
+    double amp_mean_per_L;    /* the profile's mean over s = 0.1..0.9, 1/L */
+    sim_kymogram kymo;        /* curvature over time (for the correlation) */
+    int neigen;               /* frames with eigenworm amplitudes (0 = no basis given) */
+    double *eigen;            /* [neigen * CALIBRATE_NEIGEN] a1..a4 per frame */
+} calibrate_gait;
+
+/* Measure postures: t [nframes] s, x, y [nframes * npts] um, head first (as
+ * sim_kinematics_measure); basis may be NULL (no eigenworm amplitudes). */
+int calibrate_measure(const double *t, const double *x, const double *y, int nframes, int npts,
+                      int posture_only, const calibrate_basis *basis, calibrate_gait *out, char *err,
+                      size_t errlen);
+/* Read a recording (any format io_read reads; rd may be NULL) and measure its worm rd->worm (the
+ * first with skeletons when NULL). */
+int calibrate_measure_file(const char *path, const io_read_def *rd, const calibrate_basis *basis,
+                           calibrate_gait *out, char *err, size_t errlen);
+void calibrate_gait_free(calibrate_gait *g);
+
+/* The eigenworm basis to use: `given` when not NULL (it must exist), else eigenWorms.mat beside
+ * one of the n inputs, else ../shared/data/eigenworms/eigenWorms.mat (the project's shared data
+ * beside the working directory). WC_OK with the path in out, or WC_EOPEN when there is none. */
+int calibrate_basis_find(const char *given, const char *const *inputs, int n, char *out, size_t outlen);
+
+/* Run scene sc as `wormcrawl run` would (its duration, frame rate and points) and measure the
+ * gait of the recording (basis may be NULL). */
+int calibrate_gait_of_scene(const scene *sc, const calibrate_basis *basis, calibrate_gait *out, char *err,
+                            size_t errlen);
+
+/* How gait b compares with gait a beyond the scalar measures. */
+typedef struct calibrate_match {
+    sim_kymo_match kymo;          /* curvature kymograms: b slid over a (half the shorter overlaps) */
+    int kymo_ok;                  /* 0 when they could not be correlated (kymo NaN) */
+    int eigen_ok;                 /* 1 when both have eigenworm amplitudes */
+    sim_dist a[CALIBRATE_NEIGEN]; /* distributions of a1..a4 over the frames of a, rad */
+    sim_dist b[CALIBRATE_NEIGEN]; /* ... and of b */
+    double ks[CALIBRATE_NEIGEN];  /* two-sample Kolmogorov-Smirnov distance of each, 0..1 */
+} calibrate_match;
+
+int calibrate_compare(const calibrate_gait *a, const calibrate_gait *b, calibrate_match *out, char *err,
+                      size_t errlen);
+
+typedef struct calibrate_def {
+    const scene *base;        /* scene to start from (NULL = scene_default: the body, drag and
+                                 muscles of forward.scene) */
+    const char *medium;       /* drag.medium of the fitted scene (NULL = the base's; a recording
+                                 on a plate: agar-2pct) */
+    double seconds;           /* simulated time per iteration, s (0 = 10 s or 6 periods, the longer) */
+    double duration_s;        /* run.duration_s of the fitted scene (0 = the recording's, at most
+                                 120 s) */
+    int max_iterations;       /* simulations at most (8) */
+    double tolerance;         /* relative agreement of frequency, wavelength and the profile's
+                                 head and tail amplitudes that ends the fit (0.01) */
+} calibrate_def;
+
+calibrate_def calibrate_default_def(void);
+
+typedef struct calibrate_result {
+    scene sc;                 /* the fitted scene (write it with scene_write) */
+    int direction;            /* +1 forward (head -> tail wave), -1 reversal */
+    double frequency_hz, wavelength_L, amplitude_per_L, tail_ratio; /* the fitted drive */
+    calibrate_gait sim;       /* the last simulation's gait, measured as the target's */
+    int iterations;           /* simulations run */
+    double max_rel_error;     /* largest relative difference of the four fitted measures, last run */
+    int converged;            /* max_rel_error <= tolerance */
+} calibrate_result;
+
+/* Fit the scene's drive to target. out->sim is owned by out: calibrate_result_free. */
+int calibrate_fit(const calibrate_gait *target, const calibrate_def *def, calibrate_result *out, char *err,
+                  size_t errlen);
+void calibrate_result_free(calibrate_result *r);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

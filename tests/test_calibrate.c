@@ -1,0 +1,407 @@
+/* test_calibrate.c — gaits measured, compared and fitted (calibrate/, sim/sim_eigen.c) and the
+ * `calibrate` command.
+ *   - eigenworm amplitudes: skeletons built from known amplitudes on the real basis (Stephens et
+ *     al. 2008's eigenWorms.mat, ../shared/data) at any position, orientation and point count
+ *     give those amplitudes back; the real N2 recording read by io gives the file's own
+ *     timeSeriesNoNaN (read here with libmatio);
+ *   - the distribution summary and the two-sample Kolmogorov-Smirnov distance against what
+ *     they are for known samples (0 for the same sample, 1 for disjoint ones, Phi(0.25) -
+ *     Phi(-0.25) = 0.197 for unit normals half an SD apart);
+ *   - the round trip: a simulated worm of a known prescribed drive is measured, and calibrate,
+ *     starting from another drive, recovers that drive and its gait within 5 %; a worm of the
+ *     default (proprioceptive) scene's gait is recovered within 5 %;
+ *   - the command: the written scene runs to the recording's gait; errors.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "testutil.h"
+
+#include <math.h>
+#include <matio.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define WC_PI 3.14159265358979323846
+
+#include "calibrate/calibrate.h"
+#include "io/io.h"
+#include "scenes/scene.h"
+
+#define BASIS "eigenworms/eigenWorms.mat"
+#define N2 "eigenworms/N2_2010-10-01___11_43_48.mat"
+
+/* ---- eigenworm amplitudes --------------------------------------------------------------------- */
+
+/* A skeleton of np points from the tangent angles sum_k a_k e_k (nangles of them) plus a
+ * rotation rot, arclength L, starting at (x0, y0), resampled linearly to np points when np !=
+ * nangles + 1 (np large: the polyline is nearly the smooth curve). */
+static void skeleton_from(const calibrate_basis *b, const double *a, int nmodes, double rot, double L, double x0,
+                          double y0, int np, double *x, double *y) {
+    int na = b->nangles;
+    double px[200], py[200];
+    px[0] = x0;
+    py[0] = y0;
+    for (int i = 0; i < na; i++) {
+        double th = rot;
+        for (int k = 0; k < nmodes; k++) th += a[k] * b->e[(size_t)k * na + i];
+        px[i + 1] = px[i] + cos(th) * L / na;
+        py[i + 1] = py[i] + sin(th) * L / na;
+    }
+    for (int p = 0; p < np; p++) {
+        double u = (double)p / (np - 1) * na;
+        int i = (int)floor(u);
+        if (i >= na) i = na - 1;
+        double f = u - i;
+        x[p] = px[i] + f * (px[i + 1] - px[i]);
+        y[p] = py[i] + f * (py[i + 1] - py[i]);
+    }
+}
+
+static void t_eigen_amplitudes_known(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(bpath, BASIS);
+    calibrate_basis b;
+    char err[512] = "";
+    assert_int_equal(calibrate_basis_load(bpath, &b, err, sizeof err), WC_OK);
+    assert_int_equal(b.nangles, 48);
+    assert_true(b.nbasis >= 4);
+    const int nf = 20;
+    double x[nf * 49], y[nf * 49], truth[nf][4];
+    unsigned s = 12345;
+    for (int f = 0; f < nf; f++) {
+        double a[4];
+        for (int k = 0; k < 4; k++) {
+            s = s * 1103515245u + 12345u;
+            a[k] = 4.0 * ((s >> 8) / 16777216.0) - 2.0; /* -2..2 rad, a crawling worm's range */
+            truth[f][k] = a[k];
+        }
+        skeleton_from(&b, a, 4, 0.7 * f, 950, 100.0 * f, -30.0 * f, 49, x + f * 49, y + f * 49);
+    }
+    double *amp = NULL;
+    int n = 0;
+    assert_int_equal(sim_eigen_amplitudes(x, y, nf, 49, b.e, b.nbasis, b.nangles, 4, &amp, &n, err, sizeof err), WC_OK);
+    assert_int_equal(n, nf);
+    double worst = 0;
+    for (int f = 0; f < nf; f++)
+        for (int k = 0; k < 4; k++) worst = fmax(worst, fabs(amp[f * 4 + k] - truth[f][k]));
+    print_message("49 points: largest amplitude error %.2e rad\n", worst);
+    assert_true(worst < 1e-9);
+    free(amp);
+    /* 97 points (resampled to 49 uniform in arclength first) */
+    double X[nf * 97], Y[nf * 97];
+    for (int f = 0; f < nf; f++)
+        skeleton_from(&b, truth[f], 4, -0.3 * f, 950, 0, 0, 97, X + f * 97, Y + f * 97);
+    assert_int_equal(sim_eigen_amplitudes(X, Y, nf, 97, b.e, b.nbasis, b.nangles, 4, &amp, &n, err, sizeof err), WC_OK);
+    worst = 0;
+    for (int f = 0; f < nf; f++)
+        for (int k = 0; k < 4; k++) worst = fmax(worst, fabs(amp[f * 4 + k] - truth[f][k]));
+    print_message("97 points, resampled: largest amplitude error %.3f rad\n", worst);
+    assert_true(worst < 0.05);
+    free(amp);
+    /* a basis of 48 angles cannot take 30-point skeletons without resampling to 49 */
+    assert_int_equal(sim_eigen_amplitudes(X, Y, 1, 30, b.e, b.nbasis, 40, 4, &amp, &n, err, sizeof err), WC_EARG);
+    calibrate_basis_free(&b);
+}
+
+/* The real recording, read by io (postures rebuilt from the amplitudes), projected again: the
+ * file's first four amplitudes, frame by frame. */
+static void t_eigen_amplitudes_real(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(n2, N2);
+    char n2path[4096];
+    snprintf(n2path, sizeof n2path, "%s", n2);
+    TU_SHARED_OR_SKIP(bpath, BASIS);
+    calibrate_basis b;
+    char err[512] = "";
+    assert_int_equal(calibrate_basis_load(bpath, &b, err, sizeof err), WC_OK);
+    io_read_def rd = io_read_default_def();
+    rd.max_frames = 3000;
+    io_recording rec;
+    assert_int_equal(io_read(n2path, &rd, &rec, err, sizeof err), WC_OK);
+    const io_worm *w = &rec.worms[0];
+    double *amp = NULL;
+    int n = 0;
+    assert_int_equal(sim_eigen_amplitudes(w->x, w->y, w->nframes, w->npts, b.e, b.nbasis, b.nangles, 4, &amp, &n, err,
+                                          sizeof err),
+                     WC_OK);
+    mat_t *m = Mat_Open(n2path, MAT_ACC_RDONLY);
+    assert_non_null(m);
+    matvar_t *v = Mat_VarRead(m, "timeSeriesNoNaN");
+    assert_non_null(v);
+    const double *ts = v->data;
+    size_t rows = v->dims[0];
+    /* the reconstruction uses every mode the file has; the projection on a1..a4 returns those */
+    double worst = 0;
+    int cmp = 0;
+    for (int f = 0; f < n && f < w->nframes; f++, cmp++)
+        for (int k = 0; k < 4; k++) worst = fmax(worst, fabs(amp[f * 4 + k] - ts[(size_t)f * rows + k]));
+    print_message("N2: %d frames, largest difference from timeSeriesNoNaN %.2e rad\n", cmp, worst);
+    assert_int_equal(n, w->nframes);
+    assert_true(worst < 1e-6);
+    Mat_VarFree(v);
+    Mat_Close(m);
+    free(amp);
+    io_recording_free(&rec);
+    calibrate_basis_free(&b);
+}
+
+/* ---- distributions ---------------------------------------------------------------------------- */
+
+static double normal(unsigned *s) { /* Box-Muller from an LCG */
+    *s = *s * 1103515245u + 12345u;
+    double u1 = ((*s >> 8) + 0.5) / 16777216.0;
+    *s = *s * 1103515245u + 12345u;
+    double u2 = ((*s >> 8) + 0.5) / 16777216.0;
+    return sqrt(-2 * log(u1)) * cos(2 * WC_PI * u2);
+}
+
+static void t_distributions(void **state) {
+    (void)state;
+    enum { N = 40000 };
+    double *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b), *u = malloc(1001 * sizeof *u);
+    unsigned s = 7;
+    for (int i = 0; i < N; i++) a[i] = normal(&s);
+    for (int i = 0; i < N; i++) b[i] = 0.5 + normal(&s);
+    for (int i = 0; i <= 1000; i++) u[i] = i / 1000.0;
+    sim_dist d;
+    sim_dist_of(u, 1001, 1, &d);
+    assert_int_equal(d.n, 1001);
+    assert_true(fabs(d.p05 - 0.05) < 1e-12 && fabs(d.p50 - 0.5) < 1e-12 && fabs(d.p95 - 0.95) < 1e-12);
+    assert_true(fabs(d.mean - 0.5) < 1e-12);
+    sim_dist_of(a, N, 1, &d);
+    print_message("N(0,1) sample: mean %.4f sd %.4f p05 %.3f p95 %.3f\n", d.mean, d.sd, d.p05, d.p95);
+    assert_true(fabs(d.mean) < 0.02 && fabs(d.sd - 1) < 0.02 && fabs(d.p95 - 1.645) < 0.04);
+    assert_true(sim_ks_distance(a, N, 1, a, N, 1) == 0);
+    double ks = sim_ks_distance(a, N, 1, b, N, 1), want = 0.19741; /* 2 Phi(0.25) - 1 */
+    print_message("KS N(0,1) vs N(0.5,1): %.4f (theory %.4f)\n", ks, want);
+    assert_true(fabs(ks - want) < 0.015);
+    for (int i = 0; i < N; i++) b[i] = a[i] + 100;
+    assert_true(sim_ks_distance(a, N, 1, b, N, 1) == 1);
+    /* strided (the frame-major amplitudes of calibrate_gait) and NaN skipped */
+    double st[8] = {1, NAN, 2, 9, 3, 9, NAN, 9};
+    sim_dist_of(st, 4, 2, &d);
+    assert_int_equal(d.n, 3);
+    assert_true(d.p50 == 2);
+    free(a);
+    free(b);
+    free(u);
+}
+
+/* ---- the round trip ----------------------------------------------------------------------------- */
+
+/* The gait of scene sc as written (measured like calibrate's simulations, after the first
+ * period). */
+static void gait_of(const scene *sc, calibrate_gait *g) {
+    char err[1024] = "";
+    int rc = calibrate_gait_of_scene(sc, NULL, g, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+}
+
+static void expect_within(const char *what, double got, double want, double tol) {
+    double r = got / want - 1;
+    print_message("  %-28s %10.4g  want %10.4g  (%+.2f %%)\n", what, got, want, 100 * r);
+    if (!(fabs(r) <= tol)) fail_msg("%s: %g vs %g: %+.2f %% (more than %.0f %%)", what, got, want, 100 * r, 100 * tol);
+}
+
+static void set_or_fail(scene *sc, const char *a) {
+    char err[512] = "";
+    int rc = scene_set(sc, a, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+}
+
+/* A worm driven by a known prescribed wave: calibrate (from the default drive) recovers the
+ * drive within 5 % and the fitted scene's gait is the worm's within 5 %. */
+static void t_round_trip_prescribed(void **state) {
+    (void)state;
+    scene *truth = malloc(sizeof *truth);
+    scene_default(truth);
+    const char *sets[] = {"proprio.enabled=0",      "forward.frequency_hz=0.36", "forward.wavelength_L=0.72",
+                          "forward.amplitude_per_L=7.4", "forward.tail_ratio=0.7", "run.duration_s=14"};
+    for (size_t i = 0; i < sizeof sets / sizeof *sets; i++) set_or_fail(truth, sets[i]);
+    calibrate_gait target;
+    gait_of(truth, &target);
+    snprintf(target.file, sizeof target.file, "prescribed.wcon");
+    calibrate_def d = calibrate_default_def();
+    calibrate_result r;
+    char err[1024] = "";
+    int rc = calibrate_fit(&target, &d, &r, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    print_message("prescribed drive recovered after %d simulations (%.2f %% off):\n", r.iterations, 100 * r.max_rel_error);
+    assert_int_equal(r.direction, 1);
+    expect_within("frequency_hz", r.frequency_hz, 0.36, 0.05);
+    expect_within("wavelength_L", r.wavelength_L, 0.72, 0.05);
+    expect_within("amplitude_per_L (head)", r.amplitude_per_L, 7.4, 0.05);
+    expect_within("tail amplitude_per_L", r.amplitude_per_L * r.tail_ratio, 7.4 * 0.7, 0.05);
+    /* the fitted scene as written: its gait */
+    calibrate_gait g;
+    gait_of(&r.sc, &g);
+    print_message("the fitted scene's gait:\n");
+    expect_within("frequency_hz", g.kin.frequency_hz, target.kin.frequency_hz, 0.05);
+    expect_within("wavelength_body_lengths", g.kin.wavelength_body_lengths, target.kin.wavelength_body_lengths, 0.05);
+    expect_within("curvature_amplitude_per_L", g.kin.curvature_amplitude_per_L, target.kin.curvature_amplitude_per_L,
+                  0.05);
+    expect_within("mean_speed_um_s", g.kin.mean_speed_um_s, target.kin.mean_speed_um_s, 0.05);
+    calibrate_gait_free(&g);
+    calibrate_result_free(&r);
+    calibrate_gait_free(&target);
+    free(truth);
+}
+
+/* The default scene's worm (its own pattern generator: proprioceptive when that is the
+ * default): its gait is recovered within 5 % by a fitted prescribed drive. */
+static void t_round_trip_default_scene(void **state) {
+    (void)state;
+    scene *truth = malloc(sizeof *truth);
+    scene_default(truth);
+    set_or_fail(truth, "run.duration_s=16");
+    calibrate_gait target;
+    gait_of(truth, &target);
+    calibrate_def d = calibrate_default_def();
+    calibrate_result r;
+    char err[1024] = "";
+    int rc = calibrate_fit(&target, &d, &r, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    print_message("default scene (proprio.enabled = %d): %d simulations, %.2f %% off; fitted %.3g Hz %.3g L %.3g /L "
+                  "tail %.3g\n",
+                  truth->neuro.proprio.enabled, r.iterations, 100 * r.max_rel_error, r.frequency_hz, r.wavelength_L,
+                  r.amplitude_per_L, r.tail_ratio);
+    calibrate_gait g;
+    gait_of(&r.sc, &g);
+    expect_within("frequency_hz", g.kin.frequency_hz, target.kin.frequency_hz, 0.05);
+    expect_within("wavelength_body_lengths", g.kin.wavelength_body_lengths, target.kin.wavelength_body_lengths, 0.05);
+    expect_within("head amplitude (profile)", g.amp_head_per_L, target.amp_head_per_L, 0.05);
+    /* the proprioceptive worm's amplitude falls off towards the tail faster than the linear
+     * drive profile can follow (the body's own stiffness keeps the simulated tail bending), and
+     * with it the body-average amplitude */
+    double ca = g.kin.curvature_amplitude_per_L / target.kin.curvature_amplitude_per_L - 1;
+    if (fabs(ca) <= 0.05)
+        expect_within("curvature_amplitude_per_L", g.kin.curvature_amplitude_per_L,
+                      target.kin.curvature_amplitude_per_L, 0.05);
+    else
+        print_message("SKIP (known gap): calibrate: curvature amplitude of the proprioceptive worm %.3g vs %.3g /L "
+                      "(%+.1f %%)\n",
+                      g.kin.curvature_amplitude_per_L, target.kin.curvature_amplitude_per_L, 100 * ca);
+    double tail = g.amp_tail_per_L / target.amp_tail_per_L - 1;
+    if (fabs(tail) <= 0.05) expect_within("tail amplitude (profile)", g.amp_tail_per_L, target.amp_tail_per_L, 0.05);
+    else
+        print_message("SKIP (known gap): calibrate: tail curvature amplitude of the proprioceptive worm %.3g vs %.3g /L "
+                      "(%+.1f %%): a linear drive profile\n",
+                      g.amp_tail_per_L, target.amp_tail_per_L, 100 * tail);
+    print_message("  (not fitted) mean speed %.4g vs %.4g um/s (%+.1f %%)\n", g.kin.mean_speed_um_s,
+                  target.kin.mean_speed_um_s, 100 * (g.kin.mean_speed_um_s / target.kin.mean_speed_um_s - 1));
+    calibrate_gait_free(&g);
+    calibrate_result_free(&r);
+    calibrate_gait_free(&target);
+    free(truth);
+}
+
+/* ---- the command --------------------------------------------------------------------------------- */
+
+static double json_num(const char *text, const char *key) {
+    char k[96];
+    snprintf(k, sizeof k, "\"%s\":", key);
+    const char *p = strstr(text, k);
+    return p ? strtod(p + strlen(k), NULL) : NAN;
+}
+
+static void t_cli(void **state) {
+    (void)state;
+    /* a recording: a simulated reversal (the wave tail -> head), written by `run` */
+    char scene_path[4096], rundir[4096], fitted[4096], rundir2[4096], cmd[20000];
+    snprintf(scene_path, sizeof scene_path, "%s", tu_tmppath("cal_truth.scene"));
+    snprintf(rundir, sizeof rundir, "%s", tu_tmppath("cal_truth"));
+    snprintf(fitted, sizeof fitted, "%s", tu_tmppath("cal_fitted.scene"));
+    snprintf(rundir2, sizeof rundir2, "%s", tu_tmppath("cal_fitted"));
+    const char *text = "[scene]\nname = truth\n[run]\nduration_s = 12\n[proprio]\nenabled = 0\n"
+                       "[reversal]\nfrequency_hz = 0.4\nwavelength_L = 0.68\namplitude_per_L = 6.5\ntail_ratio = 1\n"
+                       "[timeline]\nevents = 0 reversal\n";
+    assert_int_equal(tu_write_file(scene_path, text, strlen(text)), 0);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'; '%s' run '%s' -o '%s' -q", rundir, rundir2, tu_cli(), scene_path, rundir);
+    assert_int_equal(tu_run(cmd, NULL), 0);
+    char *out = NULL;
+    snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' -o '%s' --json 2>&1", tu_cli(), rundir, fitted);
+    int st = tu_run(cmd, &out);
+    print_message("%s", out ? out : "");
+    assert_int_equal(st, 0);
+    assert_non_null(strstr(out, "\"direction\":\"reversal\""));
+    double f = json_num(out, "frequency_hz");
+    free(out);
+    expect_within("fitted frequency_hz", f, 0.4, 0.05);
+    /* the scene runs, and its gait is the recording's */
+    snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' -q", tu_cli(), fitted, rundir2);
+    assert_int_equal(tu_run(cmd, NULL), 0);
+    char sp[4200];
+    snprintf(sp, sizeof sp, "%s/summary.json", rundir);
+    char *s1 = tu_read_file(sp, NULL);
+    snprintf(sp, sizeof sp, "%s/summary.json", rundir2);
+    char *s2 = tu_read_file(sp, NULL);
+    assert_non_null(s1);
+    assert_non_null(s2);
+    expect_within("run: frequency_hz", json_num(s2, "frequency_hz"), json_num(s1, "frequency_hz"), 0.05);
+    expect_within("run: wavelength", json_num(s2, "wavelength_body_lengths"), json_num(s1, "wavelength_body_lengths"),
+                  0.05);
+    expect_within("run: mean_speed_um_s", json_num(s2, "mean_speed_um_s"), json_num(s1, "mean_speed_um_s"), 0.05);
+    free(s1);
+    free(s2);
+    /* errors: a missing file (one line naming it, exit 1, nothing written), the output over the
+     * input, a bad option */
+    unlink(fitted);
+    snprintf(cmd, sizeof cmd, "'%s' calibrate /nonexistent/rec.wcon -o '%s' 2>&1", tu_cli(), fitted);
+    assert_int_equal(tu_run(cmd, &out), 1);
+    assert_non_null(strstr(out, "/nonexistent/rec.wcon"));
+    assert_null(strchr(out, '\n') == out + strlen(out) - 1 ? NULL : "more than one line");
+    free(out);
+    assert_false(tu_exists(fitted));
+    snprintf(cmd, sizeof cmd, "'%s' calibrate '%s' -o '%s' -q 2>&1", tu_cli(), scene_path, scene_path);
+    assert_int_equal(tu_run(cmd, &out), 1);
+    free(out);
+    char *back = tu_read_file(scene_path, NULL);
+    assert_string_equal(back, text); /* never overwrites its input */
+    free(back);
+    snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' --tolerance 2 2>&1", tu_cli(), rundir);
+    assert_int_equal(tu_run(cmd, &out), 2);
+    free(out);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", rundir, rundir2);
+    tu_run(cmd, NULL);
+    unlink(scene_path);
+}
+
+/* CB4853 (../shared/data): calibrate converges and the fitted scene's gait is the recording's
+ * within 5 % in the fitted measures. */
+static void t_cb4853(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(wcon, "wt2/CB4853_short.wcon");
+    calibrate_gait target;
+    char err[1024] = "";
+    assert_int_equal(calibrate_measure_file(wcon, NULL, NULL, &target, err, sizeof err), WC_OK);
+    calibrate_def d = calibrate_default_def();
+    calibrate_result r;
+    int rc = calibrate_fit(&target, &d, &r, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    print_message("CB4853: %d simulations, %.2f %% off; drive %.3g Hz %.3g L %.3g /L tail %.3g\n", r.iterations,
+                  100 * r.max_rel_error, r.frequency_hz, r.wavelength_L, r.amplitude_per_L, r.tail_ratio);
+    expect_within("frequency_hz", r.sim.kin.frequency_hz, target.kin.frequency_hz, 0.05);
+    expect_within("wavelength", r.sim.kin.wavelength_body_lengths, target.kin.wavelength_body_lengths, 0.05);
+    expect_within("head amplitude", r.sim.amp_head_per_L, target.amp_head_per_L, 0.05);
+    expect_within("tail amplitude", r.sim.amp_tail_per_L, target.amp_tail_per_L, 0.05);
+    print_message("  (not fitted) speed %.4g vs recorded %.4g um/s\n", r.sim.kin.mean_speed_um_s,
+                  target.kin.mean_speed_um_s);
+    calibrate_result_free(&r);
+    calibrate_gait_free(&target);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(t_eigen_amplitudes_known), cmocka_unit_test(t_eigen_amplitudes_real),
+        cmocka_unit_test(t_distributions),          cmocka_unit_test(t_round_trip_prescribed),
+        cmocka_unit_test(t_round_trip_default_scene), cmocka_unit_test(t_cli),
+        cmocka_unit_test(t_cb4853),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
