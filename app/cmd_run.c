@@ -110,18 +110,6 @@ static int apply_set(scene *sc, const char *a) {
     return 0;
 }
 
-static char *json_settings(const scene *sc) {
-    wc_buf b = {0};
-    wc_json j;
-    wc_json_begin(&j, wc_buf_write, &b);
-    int rc = scene_write_json(sc, &j);
-    if (wc_json_end(&j) != WC_OK || rc != WC_OK) {
-        wc_buf_free(&b);
-        return NULL;
-    }
-    return wc_buf_take(&b);
-}
-
 static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_recording *r,
                       const char *settings, char *err, size_t errlen) {
     io_recording rec;
@@ -356,7 +344,7 @@ int cmd_run(int argc, char **argv) {
         fprintf(stderr, "wormcrawl run: %s: cannot create the output directory: %s\n", outdir, strerror(errno));
         status = CLI_EXIT_RUNTIME;
     }
-    char *settings = json_settings(&sc);
+    char *settings = scene_json_text(&sc);
     io_atomic aw, ap, as;
     int nopen = 0;
     char p_wcon[4200], p_path[4200], p_sum[4200];

@@ -35,15 +35,10 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include "base/base.h"
 
 #define NPTS 49
 #define FPS 30.0
-
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static double cpu_now(void) {
     struct timespec ts;
@@ -274,7 +269,7 @@ static int gen(const char *dir, int n, int frames) {
     }
     fclose(truth);
     int fail = 0;
-    double t0 = now();
+    double t0 = wc_now();
 #pragma omp parallel for schedule(dynamic, 1) reduction(| : fail)
     for (int i = 0; i < n; i++) {
         const postures *src = &P[i % 4];
@@ -327,7 +322,7 @@ static int gen(const char *dir, int n, int frames) {
         free(Y);
         free(t);
     }
-    fprintf(stderr, "bench_paper: %d recordings of %d frames in %.1f s -> %s\n", n, frames, now() - t0, dir);
+    fprintf(stderr, "bench_paper: %d recordings of %d frames in %.1f s -> %s\n", n, frames, wc_now() - t0, dir);
     for (int k = 0; k < 4; k++) {
         free(P[k].x);
         free(P[k].y);
@@ -358,12 +353,12 @@ static int readbench(int argc, char **argv) {
         for (int r = -1; r < repeat; r++) {
             io_recording rec;
             char err[512];
-            double t0 = now(), c0 = cpu_now();
+            double t0 = wc_now(), c0 = cpu_now();
             if (io_read(argv[a], NULL, &rec, err, sizeof err)) {
                 fprintf(stderr, "bench_paper: %s\n", err);
                 return 1;
             }
-            double dt = now() - t0, dc = cpu_now() - c0;
+            double dt = wc_now() - t0, dc = cpu_now() - c0;
             if (r >= 0) {
                 ts[r] = dt;
                 cs[r] = dc;

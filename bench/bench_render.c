@@ -24,16 +24,11 @@
 #include <unistd.h>
 
 #include "render/render.h"
+#include "base/base.h"
 
 #define NSEG 25
 #define NPTS (NSEG + 1)
 #define PI 3.14159265358979323846
-
-static double now_ms(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 
 static int cmp_d(const void *a, const void *b) {
     double x = *(const double *)a, y = *(const double *)b;
@@ -77,12 +72,12 @@ static int run(int w, int h, int nframes, const char *dir) {
     d.width = w;
     d.height = h;
     render_ctx *ctx = NULL;
-    double t0 = now_ms();
+    double t0 = (1e3 * wc_now());
     if (render_create(&d, &ctx, err, sizeof err) != WC_OK) {
         fprintf(stderr, "bench_render: %s\n", err);
         return 1;
     }
-    double t_create = now_ms() - t0;
+    double t_create = (1e3 * wc_now()) - t0;
     render_mp4_def md = render_mp4_default_def();
     md.width = w;
     md.height = h;
@@ -111,11 +106,11 @@ static int run(int w, int h, int nframes, const char *dir) {
     double vel[2] = {0, 0};
     gait(0, x, y);
     f.panels[0].camera = cam;
-    double t1 = now_ms();
+    double t1 = (1e3 * wc_now());
     if (render_frame(ctx, &f, rgb, nbytes, NULL, err, sizeof err) != WC_OK) goto fail;
-    double t_first = now_ms() - t1;
+    double t_first = (1e3 * wc_now()) - t1;
 
-    double start = now_ms();
+    double start = (1e3 * wc_now());
     if (render_mp4_open(&m, path, &md, err, sizeof err) != WC_OK) goto fail;
     for (int k = 0; k < nframes; k++) {
         double t = k / md.fps;
@@ -133,21 +128,21 @@ static int run(int w, int h, int nframes, const char *dir) {
         f.t_s = t;
         render_stats st;
         if (render_frame(ctx, &f, rgb, nbytes, &st, err, sizeof err) != WC_OK) goto fail;
-        double a = now_ms();
+        double a = (1e3 * wc_now());
         if (render_mp4_write(m, rgb, err, sizeof err) != WC_OK) goto fail;
-        q[k] = now_ms() - a;
+        q[k] = (1e3 * wc_now()) - a;
         draw[k] = st.draw_ms;
         rb[k] = st.readback_ms;
         ov[k] = st.overlay_ms;
     }
-    double render_done = now_ms();
+    double render_done = (1e3 * wc_now());
     render_mp4_stats ms;
     {
         render_mp4 *mm = m;
         m = NULL;
         if (render_mp4_close(mm, &ms, err, sizeof err) != WC_OK) goto fail;
     }
-    double total = now_ms() - start;
+    double total = (1e3 * wc_now()) - start;
     double md_draw = median(draw, nframes), md_rb = median(rb, nframes), md_ov = median(ov, nframes),
            md_q = median(q, nframes);
     printf("%dx%d, %d frames (%s)\n", w, h, nframes, render_gl_renderer(ctx));

@@ -19,12 +19,7 @@
 
 #include "neuro/neuro.h"
 #include "sim/sim.h"
-
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "base/base.h"
 
 static int cmp(const void *a, const void *b) {
     double x = *(const double *)a, y = *(const double *)b;
@@ -87,13 +82,13 @@ static double measure(const config *c, int reps, double seconds, double *stage_u
             fprintf(stderr, "bench_sim: %s\n", err);
             exit(1);
         }
-        double t0 = now_s();
+        double t0 = wc_now();
         for (long i = 0; i < steps; i++)
             if (sim_step(m, s, err, sizeof err)) {
                 fprintf(stderr, "bench_sim: %s: %s\n", c->label, err);
                 exit(1);
             }
-        double wall = now_s() - t0;
+        double wall = wc_now() - t0;
         rtf[r] = steps * c->dt / wall;
         per[r] = wall / steps * 1e6;
         double p[SIM_NSTAGES];

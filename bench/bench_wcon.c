@@ -28,14 +28,9 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#include "base/base.h"
 
 #define NPTS 49
-
-static double now(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static double cpu_now(void) {
     struct timespec ts;
@@ -194,9 +189,9 @@ static int measure(const char *path, long bytes, long nf, int parser, int n) {
     for (int i = 0; i < n; i++) {
         io_recording rec;
         char err[512];
-        double t0 = now(), c0 = cpu_now();
+        double t0 = wc_now(), c0 = cpu_now();
         int rc = io_read_wcon_with(path, NULL, &rec, err, sizeof err, parser);
-        ts[i] = now() - t0;
+        ts[i] = wc_now() - t0;
         cs[i] = cpu_now() - c0;
         if (rc != WC_OK || rec.nworms != 1 || rec.worms[0].nframes != nf || rec.worms[0].npts != NPTS) {
             fprintf(stderr, "bench_wcon: %s read failed (%d): %s\n", k_parsers[parser], rc, err);

@@ -334,19 +334,6 @@ static void free_scene_result(PyObject *cap) {
     }
 }
 
-/* The scene's settings as a JSON object text (scene_write_json), malloc'd; NULL on failure. */
-static char *scene_json(const scene *sc) {
-    wc_buf b = {0};
-    wc_json j;
-    wc_json_begin(&j, wc_buf_write, &b);
-    int rc = scene_write_json(sc, &j);
-    if (wc_json_end(&j) != WC_OK || rc != WC_OK) {
-        wc_buf_free(&b);
-        return NULL;
-    }
-    return wc_buf_take(&b);
-}
-
 static int put_num_or_nan(PyObject *d, const char *key, int ok, double v) { return put_f(d, key, ok ? v : NAN); }
 
 /* summary.json's facts of a run, from the scene_result. */
@@ -448,7 +435,7 @@ static PyObject *py_simulate(PyObject *self, PyObject *args, PyObject *kw) {
         raise_lib(rc, err, "the simulation failed");
         goto done;
     }
-    if (!(settings = scene_json(sc))) {
+    if (!(settings = scene_json_text(sc))) {
         PyErr_NoMemory();
         goto done;
     }

@@ -580,6 +580,18 @@ int scene_write_json(const scene *in, wc_json *j) {
     return rc;
 }
 
+char *scene_json_text(const scene *sc) {
+    wc_buf b = {0};
+    wc_json j;
+    wc_json_begin(&j, wc_buf_write, &b);
+    int rc = scene_write_json(sc, &j);
+    if (wc_json_end(&j) != WC_OK || rc != WC_OK) {
+        wc_buf_free(&b);
+        return NULL;
+    }
+    return wc_buf_take(&b);
+}
+
 double scene_dt(const scene *sc) {
     double frame = 1.0 / sc->fps;
     double n = ceil(frame / sc->dt_max_s - 1e-9);

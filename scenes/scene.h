@@ -79,6 +79,8 @@ int scene_write(const scene *sc, FILE *f);
 /* The same as one JSON object {"section.key": value, ...} (numbers as numbers), written as the
  * next value of j (base's JSON writer). WC_OK or WC_ENOMEM. */
 int scene_write_json(const scene *sc, wc_json *j);
+/* scene_write_json as a text of its own (malloc'd; the caller frees), NULL when out of memory. */
+char *scene_json_text(const scene *sc);
 
 /* ---- running a scene: the pipeline of `wormcrawl run`, `sweep` and `render SCENE` -------- */
 
