@@ -390,7 +390,11 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
                r->def.fit_ratio ? (pred.diverged ? " (fit diverged: no slip is best)" : " (fitted)")
                            : (k_posture_default ? " (default for posture-only input)" : " (given)"));
     } else {
-        printf("power-law RFT, phi = %.4g%s", pred.phi, r->def.fit_phi ? " (fitted)" : " (given)");
+        const int at_end = r->def.fit_phi && o.r.method != RFT_FIT_NELDER_MEAD &&
+                           (pred.phi >= RFT_PHI_FIT_MAX * (1 - 1e-6) || pred.phi <= RFT_PHI_FIT_MIN * (1 + 1e-6));
+        printf("power-law RFT, phi = %.4g%s", pred.phi,
+               at_end ? " (fitted: at the end of the searched range, not determined)"
+                      : r->def.fit_phi ? " (fitted)" : " (given)");
     }
     if (fitted) printf(" by %s in %d evaluations", method_name((rft_fit_method)o.r.method), pred.fit_evals);
     printf(", fit error %.4g (L/frame)^2", pred.fit_error);

@@ -248,6 +248,11 @@ typedef struct rft_fit_result {
 /* Scalar objective for the generic minimisers. */
 typedef double (*rft_objective_fn)(double x, void *ctx);
 
+/* The range of the bounded phi fit (Brent): gamma_t = 0.603/phi and gamma_n = 0.308 phi stay in
+ * (0, 1.5]. A fitted phi at either end means the data do not determine it within the range. */
+#define RFT_PHI_FIT_MIN 0.25
+#define RFT_PHI_FIT_MAX 3.0
+
 /* Best K over one or more segments (pooled: the mean over all their frame pairs). */
 int rft_fit_linear(const rft_lin *segs, int nseg, const rft_fit_def *def, rft_fit_result *res);
 /* Best phi for the power law over the segments (reference objective, pooled): Nelder-Mead from

@@ -13,8 +13,8 @@
 #include "rft/rft.h"
 
 #define SCAN_POINTS 13
-#define PHI_LO 0.25 /* the range of the phi fit: gamma_t = 0.603/phi and gamma_n = 0.308 phi */
-#define PHI_HI 3.0
+#define PHI_LO RFT_PHI_FIT_MIN /* the range of the phi fit (rft.h) */
+#define PHI_HI RFT_PHI_FIT_MAX
 
 rft_fit_def rft_fit_default_def(void) {
     rft_fit_def d;

@@ -213,8 +213,9 @@ static void t_um_or_mm(void **state) {
     sim_recording_free(&r);
 }
 
-/* predict's options for the power law: the JSON says which units and agar were used; the
- * options are refused for the linear model and outside Rabets' table. */
+/* predict's options for the power law: the JSON says which units and agar were used; the phi
+ * fit says when it is not determined; the options are refused for the linear model and outside
+ * Rabets' table. */
 static void t_cli_options(void **state) {
     (void)state;
     TU_SHARED_OR_SKIP(path, "wt2/CB4853_short.wcon");
@@ -227,6 +228,14 @@ static void t_cli_options(void **state) {
     assert_string_equal(YAJL_GET_STRING(yajl_tree_get(v, ku, yajl_t_string)), "body-per-frame");
     assert_true(YAJL_GET_DOUBLE(yajl_tree_get(v, ka, yajl_t_number)) == 3);
     yajl_tree_free(v);
+    free(out);
+    /* the phi fit in the physical family runs to the end of its range on CB4853: it says so, and
+     * its interval has no upper bound */
+    snprintf(cmd, sizeof cmd, "'%s' predict '%s' --model power --phi fit", tu_cli(), path);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    print_message("%s", out);
+    assert_non_null(strstr(out, "at the end of the searched range, not determined"));
+    assert_non_null(strstr(out, "95 % interval: phi > "));
     free(out);
     char errp[1024];
     snprintf(errp, sizeof errp, "%s", tu_tmppath("power_opts.err"));
