@@ -30,6 +30,7 @@ typedef struct predict_opts {
     int scheme;      /* rft_time_scheme */
     double window_s, window_step_s;
     int window_robust;
+    int robust; /* --estimator robust */
     const char *window_csv, *window_plot;
     const char *out;
     int json;
@@ -128,6 +129,13 @@ static const cli_opt k_opts[] = {
              "posture interpolated halfway through it, second order in time)\n"
              "or reference (modes2movement's frame-by-frame scheme, first\n"
              "order; with --substeps 1 the reference's numbers)"},
+    {"--estimator", NULL, "E", CLI_CHOICE, P(robust), .choices = "reference|robust",
+     .help = "linear model: reference (default) or robust: also the noise-robust\n"
+             "K (the force balance of every frame with an instrument from other\n"
+             "frames, the tracking noise estimated from the data; README) with\n"
+             "its 95 % interval, or 'cannot tell' where the data do not\n"
+             "determine K to 10 %; the path is still predicted at the\n"
+             "reference's K (or the given one)"},
     {"--window", NULL, "S", CLI_DOUBLE, P(window_s), 0, 1e6, .flags = CLI_LO_OPEN, .expect = "a window length > 0 s",
      .help = "also fit K in sliding windows of S seconds (for recordings whose\n"
              "behaviour changes): each window's K and its 95 % interval, into\n"
@@ -204,6 +212,8 @@ static int parse_args(int argc, char **argv, predict_opts *o) {
         return cli_usage_error(CMD, "--window-csv, --window-plot, --window-step, --window-robust: need --window S");
     if (o->window_s > 0 && !o->window_csv && !o->window_plot)
         return cli_usage_error(CMD, "--window: give --window-csv FILE and/or --window-plot FILE.png");
+    if (o->robust && o->model != RFT_MODEL_LINEAR)
+        return cli_usage_error(CMD, "--estimator robust: fits K of the linear model only");
     if (o->window_s > 0 && o->model != RFT_MODEL_LINEAR)
         return cli_usage_error(CMD, "--window: fits K of the linear model only");
     if (o->window_csv && strcmp(o->window_csv, "-") == 0 && (o->json || (o->out && strcmp(o->out, "-") == 0)))
@@ -268,8 +278,14 @@ static void interval_text(char *b, size_t n, const char *name, double lo, double
         snprintf(b, n, "%s %.4g-%.4g", name, lo, hi);
 }
 
+/* --estimator robust: its answer and diagnostics */
+typedef struct robust_out {
+    rft_fit_result res;
+    rft_robust_info info;
+} robust_out;
+
 /* The --json object. 0, or -1 when stdout cannot be written. */
-static int print_json(const predict_opts *op, const predict_result *r) {
+static int print_json(const predict_opts *op, const predict_result *r, const robust_out *rb) {
     const predict_opts o = *op;
     const rft_prediction pred = r->pred;
     const rft_track tr = r->track;
@@ -346,6 +362,21 @@ static int print_json(const predict_opts *op, const predict_result *r) {
         cli_json_str(g, fitted ? it : NULL);
         cli_json_key(g, "undulation_period_s");
         cli_json_num(g, pred.period_s);
+        if (rb) {
+            cli_json_key(g, "ratio_robust");
+            cli_json_num(g, rb->res.value); /* null: cannot tell */
+            cli_json_key(g, "ratio_robust_estimate");
+            cli_json_num(g, rb->info.estimate);
+            cli_json_key(g, "ratio_robust_lo");
+            cli_json_num(g, rb->res.lo);
+            cli_json_key(g, "ratio_robust_hi");
+            cli_json_num(g, rb->res.hi);
+            cli_json_key(g, "ratio_robust_hi_bounded");
+            if (isnan(rb->res.hi)) cli_json_str(g, NULL);
+            else cli_json_bool(g, isfinite(rb->res.hi));
+            cli_json_key(g, "noise_um");
+            cli_json_num(g, rb->info.noise_um);
+        }
         cli_json_key(g, "interval_blocks");
         cli_json_int(g, pred.nblocks);
     }
@@ -370,7 +401,7 @@ static int print_json(const predict_opts *op, const predict_result *r) {
 }
 
 /* The short summary on stdout. */
-static void print_summary(const predict_opts *op, const predict_result *r) {
+static void print_summary(const predict_opts *op, const predict_result *r, const robust_out *rb) {
     const predict_opts o = *op;
     const rft_prediction pred = r->pred;
     const rft_track tr = r->track;
@@ -408,6 +439,16 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
                       lin ? pred.ratio_hi : pred.phi_hi);
         printf("95 %% interval: %s; %d blocks of %.2f s (undulation period %.2f s)\n", it, pred.nblocks,
                pred.block_s, pred.period_s);
+    }
+    if (rb) {
+        char it[160];
+        interval_text(it, sizeof it, "K", rb->res.lo, rb->res.hi);
+        if (rb->res.resolved)
+            printf("robust estimator: K = %.4g, 95 %% interval %s; tracking noise %.2f um\n", rb->res.value,
+                   it + 2, rb->info.noise_um);
+        else
+            printf("robust estimator: cannot tell K to 10 %% (estimate %.4g; 95 %% interval: %s); tracking noise "
+                   "%.2f um\n", rb->info.estimate, it, rb->info.noise_um);
     }
     if (!w->posture_only)
         printf("path length: observed %.1f um, predicted %.1f um (%.1f %%); %s integration\n",
@@ -482,6 +523,15 @@ int cmd_predict(int argc, char **argv) {
     int csv_open = 0, png_open = 0, status = CLI_EXIT_RUNTIME;
     if (prc != 0) goto fail;
     if (o.window_s > 0 && write_windows(&o, &r, err, sizeof err) != 0) goto fail;
+    robust_out rbo, *rb = NULL;
+    if (o.robust) {
+        rft_fit_def fd = rft_fit_default_def();
+        if (rft_fit_linear_robust_ex(&r.track, NULL, &fd, &rbo.res, &rbo.info) != WC_OK) {
+            snprintf(err, sizeof err, "%s: worm %s: the robust fit failed", o.file, r.rec.worms[r.worm].id);
+            goto fail;
+        }
+        rb = &rbo;
+    }
     if (o.plot) {
         if (io_atomic_open(&png, o.plot, err, sizeof err) != WC_OK) goto fail;
         png_open = 1;
@@ -508,12 +558,12 @@ int cmd_predict(int argc, char **argv) {
         if (io_atomic_commit(&png, err, sizeof err) != WC_OK) goto fail;
     }
     if (o.json) {
-        if (print_json(&o, &r) != 0) {
+        if (print_json(&o, &r, rb) != 0) {
             snprintf(err, sizeof err, "stdout: write failed");
             goto fail;
         }
     } else if (!o.out || strcmp(o.out, "-") != 0) {
-        print_summary(&o, &r);
+        print_summary(&o, &r, rb);
     }
     status = CLI_EXIT_OK;
     goto done;

@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <yajl/yajl_tree.h>
 
@@ -264,6 +265,63 @@ static void t_coverage_noisy_synthetic(void **state) {
     free(ny);
 }
 
+static yajl_val json_of(const char *cmd);
+static yajl_val jkey(yajl_val v, const char *k);
+
+/* predict --estimator robust: on a crawler moved at K = 50 with 1 um of noise (60 s) it gives K
+ * to 10 % with an interval that covers 50 and the noise it found; the reference's K is off. */
+static void t_cli_robust(void **state) {
+    (void)state;
+    enum { NF = 1800, NP = 49 };
+    double *X = malloc(sizeof(double) * NF * NP), *Y = malloc(sizeof(double) * NF * NP);
+    double *mx = malloc(sizeof(double) * NF * NP), *my = malloc(sizeof(double) * NF * NP);
+    synth_wave(0.8, 0.65, 0.45 / 30, NP, NF, X, Y);
+    for (int i = 0; i < NF * NP; i++) {
+        X[i] *= 1000;
+        Y[i] *= 1000;
+    }
+    assert_int_equal(synth_move_body(X, Y, NP, NF, 30, 50, 0, mx, my), 0);
+    unsigned long long sv = 4242;
+    synth_noise(mx, NF * NP, 1.0, &sv);
+    synth_noise(my, NF * NP, 1.0, &sv);
+    for (int i = 0; i < NF * NP; i++) { /* synth_write_csv takes body lengths */
+        mx[i] /= 1000;
+        my[i] /= 1000;
+    }
+    char csv[1024], cmd[4096];
+    snprintf(csv, sizeof csv, "%s", tu_tmppath("robust_cli.csv"));
+    assert_int_equal(synth_write_csv(csv, mx, my, NF, NP, 1000.0, 30.0), 0);
+    snprintf(cmd, sizeof cmd, "'%s' predict '%s' --estimator robust --json", tu_cli(), csv);
+    yajl_val v = json_of(cmd);
+    double K = YAJL_GET_DOUBLE(jkey(v, "ratio_robust")), lo = YAJL_GET_DOUBLE(jkey(v, "ratio_robust_lo"));
+    double hi = YAJL_GET_DOUBLE(jkey(v, "ratio_robust_hi")), noise = YAJL_GET_DOUBLE(jkey(v, "noise_um"));
+    double kref = YAJL_GET_DOUBLE(jkey(v, "ratio"));
+    print_message("K = 50, 1 um: robust %.4g [%.4g, %.4g], noise %.3f um; reference %.4g\n", K, lo, hi, noise, kref);
+    assert_true(fabs(K / 50 - 1) < 0.10);
+    assert_true(lo <= 50 && 50 <= hi);
+    assert_true(fabs(noise - 1.0) < 0.15);
+    yajl_tree_free(v);
+    /* CB4853: it cannot tell, and says so (null, not a number) */
+    const char *cb = tu_shared("wt2/CB4853_short_features.mat");
+    if (cb) {
+        snprintf(cmd, sizeof cmd, "'%s' predict '%s' --estimator robust --json", tu_cli(), cb);
+        v = json_of(cmd);
+        assert_true(YAJL_IS_NULL(jkey(v, "ratio_robust")));
+        assert_true(YAJL_IS_NUMBER(jkey(v, "ratio_robust_estimate")));
+        yajl_tree_free(v);
+        char *out = NULL;
+        snprintf(cmd, sizeof cmd, "'%s' predict '%s' --estimator robust", tu_cli(), cb);
+        assert_int_equal(tu_run(cmd, &out), 0);
+        assert_non_null(strstr(out, "robust estimator: cannot tell K"));
+        free(out);
+    }
+    unlink(csv);
+    free(X);
+    free(Y);
+    free(mx);
+    free(my);
+}
+
 static yajl_val json_of(const char *cmd) {
     char *out = NULL;
     assert_int_equal(tu_run(cmd, &out), 0);
@@ -335,6 +393,7 @@ int main(void) {
         cmocka_unit_test(t_cb4853_unbounded),
         cmocka_unit_test(t_windows_see_the_change),
         cmocka_unit_test(t_coverage_noisy_synthetic),
+        cmocka_unit_test(t_cli_robust),
         cmocka_unit_test(t_cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
