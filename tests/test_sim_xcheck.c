@@ -31,8 +31,13 @@ static void simulate(double K, const char *const *sets, int nsets, sim_recording
     assert_int_equal(scene_load(tu_scene("forward.scene"), &sc, err, sizeof err), WC_OK);
     snprintf(set, sizeof set, "drag.ratio=%.17g", K);
     assert_int_equal(scene_set(&sc, set, err, sizeof err), WC_OK);
+    /* the gait this check was written for: forward.scene's prescribed wave (proprioception off)
+     * on the stiff body of the first simulator; the proprioceptive gait's wave changes with K
+     * and its irregular first cycles leave the K = 3 path 2.5 % off */
+    const char *pin[] = {"proprio.enabled=0", "body.stiffness_Nm2=1e-13", "muscle.max_curvature_per_L=20",
+                         "run.duration_s=10"};
+    for (int i = 0; i < 4; i++) assert_int_equal(scene_set(&sc, pin[i], err, sizeof err), WC_OK);
     for (int i = 0; i < nsets; i++) assert_int_equal(scene_set(&sc, sets[i], err, sizeof err), WC_OK);
-    assert_true(sc.seconds == 10.0);
     sim_model *m = NULL;
     int rc = scene_build(&sc, &m, err, sizeof err);
     if (rc) print_message("%s\n", err);
