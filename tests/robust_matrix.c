@@ -143,7 +143,8 @@ int rm_run(int heldout, int quick, rm_case **out) {
     return n;
 }
 
-int rm_check(const rm_case *c, int n, const char *title, int *nresolved, int *ncovered, int *ncov_cases) {
+int rm_check(const rm_case *c, int n, const char *title, double min_low_resolved, int *nresolved, int *ncovered,
+             int *ncov_cases) {
     int bad = 0, nres = 0, ncov = 0, ncc = 0, nlow = 0, nlow_res = 0, nf_bad = 0, nan_bad = 0;
     double worst = 0, worst_nf = 0;
     print_message("%s: %d cases (truth K, noise um: reference K | robust value [95 %% interval])\n", title, n);
@@ -183,6 +184,6 @@ int rm_check(const rm_case *c, int n, const char *title, int *nresolved, int *nc
     if (nresolved) *nresolved = nres;
     if (ncovered) *ncovered = ncov;
     if (ncov_cases) *ncov_cases = ncc;
-    int ok = n > 0 && bad == 0 && nf_bad == 0 && nan_bad == 0 && ncc > 0 && ncov >= 0.9 * ncc && nlow_res >= 0.7 * nlow;
+    int ok = n > 0 && bad == 0 && nf_bad == 0 && nan_bad == 0 && ncc > 0 && ncov >= 0.9 * ncc && nlow_res >= min_low_resolved * nlow;
     return ok ? 0 : -1;
 }

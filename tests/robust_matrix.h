@@ -41,8 +41,10 @@ int rm_run(int heldout, int quick, rm_case **out);
 /* Summary of a set, printed as a table with one line per case and totals; returns 0 when every
  * requirement holds: every resolved value within 10 % of K; every noise-free estimate no further
  * from K than the reference's by more than 2 percentage points; the 95 % interval covers K in at
- * least 90 % of the noisy cases where it was computed; at least 70 % of the cases with <= 2 um
+ * least 90 % of the noisy cases where it was computed; at least min_low_resolved (0.7; 0.5 for
+ * the quick set's 1500-frame windows, which hold half the information) of the cases with <= 2 um
  * noise resolved; unresolved cases return NaN. Counts go to the out-parameters (may be NULL). */
-int rm_check(const rm_case *c, int n, const char *title, int *nresolved, int *ncovered, int *ncov_cases);
+int rm_check(const rm_case *c, int n, const char *title, double min_low_resolved, int *nresolved, int *ncovered,
+             int *ncov_cases);
 
 #endif

@@ -30,7 +30,7 @@ static void t_development_set(void **state) {
         skip();
     }
     if (QUICK) print_message("SKIP (sanitizer build): the reduced matrix only; the release build runs all of it\n");
-    assert_int_equal(rm_check(c, n, "development set", NULL, NULL, NULL), 0);
+    assert_int_equal(rm_check(c, n, "development set", QUICK ? 0.5 : 0.7, NULL, NULL, NULL), 0);
     assert_true(n == (QUICK ? 36 : 216));
     free(c);
 }

@@ -26,7 +26,7 @@ static void t_heldout_set(void **state) {
         skip();
     }
     if (QUICK) print_message("SKIP (sanitizer build): the reduced matrix only; the release build runs all of it\n");
-    assert_int_equal(rm_check(c, n, "held-out set", NULL, NULL, NULL), 0);
+    assert_int_equal(rm_check(c, n, "held-out set", QUICK ? 0.5 : 0.7, NULL, NULL, NULL), 0);
     assert_true(n == (QUICK ? 24 : 144));
     free(c);
 }
