@@ -225,31 +225,31 @@ double sim_skeleton_overlap(const double *x, const double *y, int npts, double r
     return worst;
 }
 
-int sim_kinematics_measure(const double *t, const double *x, const double *y, int nframes,
-                           int npts, int posture_only, const sim_kin_def *def,
-                           sim_kinematics *out, char *err, size_t errlen) {
-    if (!t || !x || !y || !out) return wc_error(WC_EARG, err, errlen, "sim", "kinematics", "missing argument");
-    sim_kin_def dd = sim_kinematics_default_def();
-    if (!def) def = &dd;
-    memset(out, 0, sizeof *out);
-    out->frequency_hz = out->wavelength_body_lengths = out->curvature_amplitude_per_L = NAN;
-    out->amplitude = out->mean_speed_um_s = out->slip = out->heading_change_deg = NAN;
-    out->min_head_tail_distance_body_lengths = out->path_length_um = NAN;
-    out->head_tail_contact_s = NAN;
-    out->length_um = out->duration_s = NAN;
-    out->max_overlap_um = out->max_overlap_t_s = NAN;
-    if (npts < 3) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need skeletons of at least 3 points");
-    if (nframes < 4) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need at least 4 frames");
+/* ---- sim_kinematics_measure, stage by stage: the usable frames' shapes, the blocks, the
+ * frequency, the wave (wavelength, amplitude), the heading change, the speed. ---- */
 
-    double *T = malloc(sizeof(double) * (size_t)nframes);
-    double *K = malloc(sizeof(double) * (size_t)nframes * KC);
-    double *CX = malloc(sizeof(double) * (size_t)nframes), *CY = malloc(sizeof(double) * (size_t)nframes);
-    double *HX = malloc(sizeof(double) * (size_t)nframes), *HY = malloc(sizeof(double) * (size_t)nframes);
-    kin_block *blk = NULL;
-    if (!T || !K || !CX || !CY || !HX || !HY) {
-        free(T); free(K); free(CX); free(CY); free(HX); free(HY);
-        return wc_error(WC_ENOMEM, err, errlen, "sim", "kinematics", "out of memory");
-    }
+/* The usable frames (nv of them): times, curvatures, centroids, heading vectors; the blocks. */
+typedef struct kin_work {
+    double *T, *K, *CX, *CY, *HX, *HY;
+    int nv, nblk;
+    kin_block *blk;
+    double dur, seglen, Lmean, minht, contact;
+} kin_work;
+
+static void kin_work_free(kin_work *w) {
+    free(w->blk);
+    free(w->T);
+    free(w->K);
+    free(w->CX);
+    free(w->CY);
+    free(w->HX);
+    free(w->HY);
+}
+
+/* Every frame with finite points, increasing time and a usable shape: its curvature, centroid
+ * and heading; the head-tail distance, the contact time and the overlap along the way. */
+static void kin_frames(const double *t, const double *x, const double *y, int nframes, int npts,
+                       const sim_kin_def *def, kin_work *w, sim_kinematics *out) {
     int nv = 0, prev_close = 0;
     double lensum = 0, minht = INFINITY, contact = 0, run_t0 = 0;
     for (int f = 0; f < nframes; f++) {
@@ -257,15 +257,15 @@ int sim_kinematics_measure(const double *t, const double *x, const double *y, in
         int ok = isfinite(t[f]);
         for (int p = 0; p < npts && ok; p++) ok = isfinite(xf[p]) && isfinite(yf[p]);
         if (!ok) continue;
-        if (nv > 0 && !(t[f] > T[nv - 1])) continue; /* times must increase */
+        if (nv > 0 && !(t[f] > w->T[nv - 1])) continue; /* times must increase */
         double rx[KM], ry[KM], L, dht;
-        double *kf = K + (size_t)nv * KC;
+        double *kf = w->K + (size_t)nv * KC;
         if (sim_frame_shape(xf, yf, npts, def->tail_region_L, rx, ry, kf, &L, &dht)) continue;
-        T[nv] = t[f];
-        sim_skeleton_centroid(rx, ry, KM, &CX[nv], &CY[nv]);
+        w->T[nv] = t[f];
+        sim_skeleton_centroid(rx, ry, KM, &w->CX[nv], &w->CY[nv]);
         double h = sim_skeleton_heading(rx, ry, KM);
-        HX[nv] = cos(h);
-        HY[nv] = sin(h);
+        w->HX[nv] = cos(h);
+        w->HY[nv] = sin(h);
         if (dht < minht) minht = dht;
         if (def->radius_um > 0) {
             double ov = fmax(0.0, sim_skeleton_overlap(rx, ry, KM, def->radius_um));
@@ -285,189 +285,238 @@ int sim_kinematics_measure(const double *t, const double *x, const double *y, in
         lensum += L;
         nv++;
     }
-    out->frames_used = nv;
-    if (nv < 4) {
-        free(T); free(K); free(CX); free(CY); free(HX); free(HY);
-        return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "fewer than 4 frames with a usable skeleton");
-    }
-    double Lmean = lensum / nv;
-    out->length_um = Lmean;
-    out->duration_s = T[nv - 1] - T[0];
-    out->min_head_tail_distance_body_lengths = minht;
-    out->head_tail_contact_s = contact;
-    double dur = out->duration_s;
+    w->nv = nv;
+    w->Lmean = nv > 0 ? lensum / nv : NAN;
+    w->minht = minht;
+    w->contact = contact;
+}
 
-    /* ---- frequency ---- */
-    int nblk = 1;
-    if (dur > SEG_MAX_S) nblk = (int)ceil((dur - SEG_LEN_S) / (0.5 * SEG_LEN_S)) + 1;
-    blk = calloc((size_t)nblk, sizeof *blk);
-    if (!blk) {
-        free(T); free(K); free(CX); free(CY); free(HX); free(HY);
-        return wc_error(WC_ENOMEM, err, errlen, "sim", "kinematics", "out of memory");
+/* Overlapping blocks of SEG_LEN_S (one block when the recording is short). */
+static int kin_blocks(kin_work *w) {
+    const int nv = w->nv;
+    const double *T = w->T, dur = w->dur;
+    w->nblk = 1;
+    if (dur > SEG_MAX_S) w->nblk = (int)ceil((dur - SEG_LEN_S) / (0.5 * SEG_LEN_S)) + 1;
+    w->blk = calloc((size_t)w->nblk, sizeof *w->blk);
+    if (!w->blk) return WC_ENOMEM;
+    w->seglen = w->nblk == 1 ? dur : SEG_LEN_S;
+    int f0 = 0;
+    for (int b = 0; b < w->nblk; b++) {
+        double a = T[0] + b * 0.5 * SEG_LEN_S, e = w->nblk == 1 ? T[nv - 1] : a + SEG_LEN_S;
+        while (f0 < nv && T[f0] < a) f0++;
+        int f1 = f0;
+        while (f1 < nv && T[f1] <= e + 1e-9) f1++;
+        w->blk[b].nf = f1 - f0;
+        w->blk[b].t = T + f0;
+        w->blk[b].k = w->K + (size_t)f0 * KC;
     }
-    double seglen = nblk == 1 ? dur : SEG_LEN_S;
-    {
-        int f0 = 0;
-        for (int b = 0; b < nblk; b++) {
-            double a = T[0] + b * 0.5 * SEG_LEN_S, e = nblk == 1 ? T[nv - 1] : a + SEG_LEN_S;
-            while (f0 < nv && T[f0] < a) f0++;
-            int f1 = f0;
-            while (f1 < nv && T[f1] <= e + 1e-9) f1++;
-            blk[b].nf = f1 - f0;
-            blk[b].t = T + f0;
-            blk[b].k = K + (size_t)f0 * KC;
-        }
-    }
+    return WC_OK;
+}
+
+/* The undulation frequency: the largest total power on a grid, refined by golden section. */
+static double kin_frequency(const kin_work *w, const sim_kin_def *def) {
+    const kin_block *blk = w->blk;
+    const int nblk = w->nblk;
     int fpts[NFREQ_PTS];
     for (int p = 0; p < NFREQ_PTS; p++) fpts[p] = (int)lround((0.1 + 0.8 * p / (NFREQ_PTS - 1)) * (KM - 1)) - 1;
-    double median_dt = dur / (nv - 1);
+    double median_dt = w->dur / (w->nv - 1);
     double fhi = fmin(def->fmax_hz, 0.5 / median_dt);
-    double flo = fmax(def->fmin_hz, 0.5 / seglen);
+    double flo = fmax(def->fmin_hz, 0.5 / w->seglen);
     double fbest = NAN;
-    if (fhi > flo) {
-        double step = 1.0 / (4.0 * seglen);
-        int ng = (int)ceil((fhi - flo) / step) + 1;
-        if (ng > 20000) { ng = 20000; step = (fhi - flo) / (ng - 1); }
-        double Pb = -1;
-        int gb = -1;
-        for (int g = 0; g < ng; g++) {
-            double fr = flo + g * step;
-            if (fr > fhi) fr = fhi;
-            double P = total_power(blk, nblk, 2.0 * M_PI * fr, fpts, NFREQ_PTS);
-            if (P > Pb) { Pb = P; gb = g; }
+    if (!(fhi > flo)) return fbest;
+    double step = 1.0 / (4.0 * w->seglen);
+    int ng = (int)ceil((fhi - flo) / step) + 1;
+    if (ng > 20000) { ng = 20000; step = (fhi - flo) / (ng - 1); }
+    double Pb = -1;
+    int gb = -1;
+    for (int g = 0; g < ng; g++) {
+        double fr = flo + g * step;
+        if (fr > fhi) fr = fhi;
+        double P = total_power(blk, nblk, 2.0 * M_PI * fr, fpts, NFREQ_PTS);
+        if (P > Pb) { Pb = P; gb = g; }
+    }
+    if (gb >= 0 && Pb > 0) {
+        /* golden section on [f - step, f + step] */
+        double a = fmax(flo, flo + (gb - 1) * step), b = fmin(fhi, flo + (gb + 1) * step);
+        const double gr = 0.5 * (sqrt(5.0) - 1.0);
+        double c = b - gr * (b - a), d = a + gr * (b - a);
+        double Pc = total_power(blk, nblk, 2 * M_PI * c, fpts, NFREQ_PTS);
+        double Pd = total_power(blk, nblk, 2 * M_PI * d, fpts, NFREQ_PTS);
+        for (int it = 0; it < 60 && (b - a) > 1e-10 * (a + b); it++) {
+            if (Pc > Pd) { b = d; d = c; Pd = Pc; c = b - gr * (b - a); Pc = total_power(blk, nblk, 2 * M_PI * c, fpts, NFREQ_PTS); }
+            else { a = c; c = d; Pc = Pd; d = a + gr * (b - a); Pd = total_power(blk, nblk, 2 * M_PI * d, fpts, NFREQ_PTS); }
         }
-        if (gb >= 0 && Pb > 0) {
-            /* golden section on [f - step, f + step] */
-            double a = fmax(flo, flo + (gb - 1) * step), b = fmin(fhi, flo + (gb + 1) * step);
-            const double gr = 0.5 * (sqrt(5.0) - 1.0);
-            double c = b - gr * (b - a), d = a + gr * (b - a);
-            double Pc = total_power(blk, nblk, 2 * M_PI * c, fpts, NFREQ_PTS);
-            double Pd = total_power(blk, nblk, 2 * M_PI * d, fpts, NFREQ_PTS);
-            for (int it = 0; it < 60 && (b - a) > 1e-10 * (a + b); it++) {
-                if (Pc > Pd) { b = d; d = c; Pd = Pc; c = b - gr * (b - a); Pc = total_power(blk, nblk, 2 * M_PI * c, fpts, NFREQ_PTS); }
-                else { a = c; c = d; Pc = Pd; d = a + gr * (b - a); Pd = total_power(blk, nblk, 2 * M_PI * d, fpts, NFREQ_PTS); }
-            }
-            fbest = 0.5 * (a + b);
+        fbest = 0.5 * (a + b);
+    }
+    return fbest;
+}
+
+/* Wavelength, direction and amplitude of the curvature wave at frequency fbest: per block the
+ * phase slope along s (weighted by amplitude^2) and the coherent amplitude, then their means. */
+static void kin_wave(const kin_work *w, double fbest, sim_kinematics *out) {
+    int wpts[KC], nw = 0;
+    for (int i = 0; i < KC; i++) {
+        double s = (i + 1.0) / (KM - 1);
+        if (s >= 0.1 - 1e-9 && s <= 0.9 + 1e-9) wpts[nw++] = i;
+    }
+    double slope_num = 0, slope_den = 0, amp_w = 0;
+    double ampsum = 0;
+    int ampn = 0;
+    double om = 2 * M_PI * fbest;
+    double A[KC], TH[KC], S[KC];
+    for (int b = 0; b < w->nblk; b++) {
+        double P;
+        if (w->blk[b].nf < 4 || ls_fit(&w->blk[b], om, wpts, nw, &P, A, TH)) continue;
+        /* unwrap the phase along s */
+        for (int q = 1; q < nw; q++) TH[q] = TH[q - 1] + remainder(TH[q] - TH[q - 1], 2 * M_PI);
+        double sw = 0, ss = 0, st = 0;
+        for (int q = 0; q < nw; q++) {
+            S[q] = (wpts[q] + 1.0) / (KM - 1);
+            double wt = A[q] * A[q];
+            sw += wt; ss += wt * S[q]; st += wt * TH[q];
+        }
+        if (!(sw > 0)) continue;
+        double sm = ss / sw, tm = st / sw, num = 0, den = 0;
+        for (int q = 0; q < nw; q++) {
+            double wt = A[q] * A[q];
+            num += wt * (S[q] - sm) * (TH[q] - tm);
+            den += wt * (S[q] - sm) * (S[q] - sm);
+        }
+        if (!(den > 0)) continue;
+        double slope = num / den;
+        /* coherent amplitude: remove the phase ramp and average the complex amplitudes */
+        double re = 0, im = 0;
+        for (int q = 0; q < nw; q++) {
+            double ph = TH[q] - slope * S[q];
+            re += A[q] * cos(ph);
+            im += A[q] * sin(ph);
+        }
+        double amp = hypot(re, im) / nw;
+        slope_num += sw * slope;
+        slope_den += sw;
+        amp_w += sw;
+        ampsum += sw * amp;
+        ampn++;
+    }
+    if (ampn > 0 && slope_den > 0) {
+        double slope = slope_num / slope_den;
+        out->curvature_amplitude_per_L = ampsum / amp_w;
+        if (fabs(slope) > 1e-9) {
+            out->wavelength_body_lengths = 2 * M_PI / fabs(slope);
+            out->wave_direction = slope > 0 ? 1 : -1;
+            out->amplitude = out->curvature_amplitude_per_L * out->wavelength_body_lengths / (2 * M_PI);
         }
     }
-    out->frequency_hz = fbest;
+}
 
-    /* ---- wavelength and amplitude at that frequency ---- */
-    if (isfinite(fbest)) {
-        int wpts[KC], nw = 0;
-        for (int i = 0; i < KC; i++) {
-            double s = (i + 1.0) / (KM - 1);
-            if (s >= 0.1 - 1e-9 && s <= 0.9 + 1e-9) wpts[nw++] = i;
-        }
-        double slope_num = 0, slope_den = 0, amp_w = 0;
-        double ampsum = 0;
-        int ampn = 0;
-        double w = 2 * M_PI * fbest;
-        double A[KC], TH[KC], S[KC];
-        for (int b = 0; b < nblk; b++) {
-            double P;
-            if (blk[b].nf < 4 || ls_fit(&blk[b], w, wpts, nw, &P, A, TH)) continue;
-            /* unwrap the phase along s */
-            for (int q = 1; q < nw; q++) TH[q] = TH[q - 1] + remainder(TH[q] - TH[q - 1], 2 * M_PI);
-            double sw = 0, ss = 0, st = 0;
-            for (int q = 0; q < nw; q++) {
-                S[q] = (wpts[q] + 1.0) / (KM - 1);
-                double wt = A[q] * A[q];
-                sw += wt; ss += wt * S[q]; st += wt * TH[q];
-            }
-            if (!(sw > 0)) continue;
-            double sm = ss / sw, tm = st / sw, num = 0, den = 0;
-            for (int q = 0; q < nw; q++) {
-                double wt = A[q] * A[q];
-                num += wt * (S[q] - sm) * (TH[q] - tm);
-                den += wt * (S[q] - sm) * (S[q] - sm);
-            }
-            if (!(den > 0)) continue;
-            double slope = num / den;
-            /* coherent amplitude: remove the phase ramp and average the complex amplitudes */
-            double re = 0, im = 0;
-            for (int q = 0; q < nw; q++) {
-                double ph = TH[q] - slope * S[q];
-                re += A[q] * cos(ph);
-                im += A[q] * sin(ph);
-            }
-            double amp = hypot(re, im) / nw;
-            slope_num += sw * slope;
-            slope_den += sw;
-            amp_w += sw;
-            ampsum += sw * amp;
-            ampn++;
-        }
-        if (ampn > 0 && slope_den > 0) {
-            double slope = slope_num / slope_den;
-            out->curvature_amplitude_per_L = ampsum / amp_w;
-            if (fabs(slope) > 1e-9) {
-                out->wavelength_body_lengths = 2 * M_PI / fabs(slope);
-                out->wave_direction = slope > 0 ? 1 : -1;
-                out->amplitude = out->curvature_amplitude_per_L * out->wavelength_body_lengths / (2 * M_PI);
-            }
-        }
+/* Heading change: period-averaged body axis, first vs last period. */
+static void kin_heading(const kin_work *w, double fbest, sim_kinematics *out) {
+    const double *T = w->T;
+    const int nv = w->nv;
+    double W = isfinite(fbest) ? 1.0 / fbest : 1.0;
+    if (W > w->dur / 4) W = w->dur / 4;
+    double ax = 0, ay = 0, bx = 0, by = 0;
+    for (int f = 0; f < nv; f++) {
+        if (T[f] <= T[0] + W) { ax += w->HX[f]; ay += w->HY[f]; }
+        if (T[f] >= T[nv - 1] - W) { bx += w->HX[f]; by += w->HY[f]; }
     }
+    if ((ax != 0 || ay != 0) && (bx != 0 || by != 0))
+        out->heading_change_deg = atan2(ax * by - ay * bx, ax * bx + ay * by) * 180.0 / M_PI;
+}
 
-    /* ---- heading change: period-averaged body axis, first vs last period ---- */
-    {
-        double W = isfinite(fbest) ? 1.0 / fbest : 1.0;
-        if (W > dur / 4) W = dur / 4;
-        double ax = 0, ay = 0, bx = 0, by = 0;
-        for (int f = 0; f < nv; f++) {
-            if (T[f] <= T[0] + W) { ax += HX[f]; ay += HY[f]; }
-            if (T[f] >= T[nv - 1] - W) { bx += HX[f]; by += HY[f]; }
-        }
-        if ((ax != 0 || ay != 0) && (bx != 0 || by != 0))
-            out->heading_change_deg = atan2(ax * by - ay * bx, ax * bx + ay * by) * 180.0 / M_PI;
-    }
-
-    /* ---- speed: centroid path smoothed over one period ---- */
-    if (!posture_only) {
-        double W = isfinite(fbest) ? 1.0 / fbest : 1.0;
-        /* contiguous runs without gaps longer than max_gap */
-        int r0 = 0;
-        double sum_signed = 0, sum_dt = 0, path = 0;
-        while (r0 < nv) {
-            int r1 = r0;
-            while (r1 + 1 < nv && T[r1 + 1] - T[r1] <= def->max_gap_s) r1++;
-            int n = r1 - r0 + 1;
-            if (T[r1] - T[r0] > W) {
-                const double *tt = T + r0;
-                int hx = 0, hy = 0, hh1 = 0, hh2 = 0, ns = 0;
-                double pt = NAN, pxs = 0, pys = 0;
-                for (int f = 0; f < n; f++) {
-                    double a = tt[f] - 0.5 * W, b = tt[f] + 0.5 * W;
-                    if (a < tt[0] - 1e-12 || b > tt[n - 1] + 1e-12) continue;
-                    if (a < tt[0]) a = tt[0];
-                    if (b > tt[n - 1]) b = tt[n - 1];
-                    double sx = integrate_pl(tt, CX + r0, n, a, b, &hx) / (b - a);
-                    double sy = integrate_pl(tt, CY + r0, n, a, b, &hy) / (b - a);
-                    double ex = integrate_pl(tt, HX + r0, n, a, b, &hh1);
-                    double ey = integrate_pl(tt, HY + r0, n, a, b, &hh2);
-                    if (ns > 0) {
-                        double dx = sx - pxs, dy = sy - pys, dist = hypot(dx, dy);
-                        double sg = (dx * ex + dy * ey) >= 0 ? 1.0 : -1.0;
-                        sum_signed += sg * dist;
-                        sum_dt += tt[f] - pt;
-                        path += dist;
-                    }
-                    pxs = sx; pys = sy; pt = tt[f];
-                    ns++;
+/* Speed: the centroid path smoothed over one period, signed by the heading, over contiguous runs
+ * without gaps longer than max_gap; the slip from it. */
+static void kin_speed(const kin_work *w, double fbest, const sim_kin_def *def, sim_kinematics *out) {
+    const double *T = w->T, *CX = w->CX, *CY = w->CY, *HX = w->HX, *HY = w->HY;
+    const int nv = w->nv;
+    double W = isfinite(fbest) ? 1.0 / fbest : 1.0;
+    int r0 = 0;
+    double sum_signed = 0, sum_dt = 0, path = 0;
+    while (r0 < nv) {
+        int r1 = r0;
+        while (r1 + 1 < nv && T[r1 + 1] - T[r1] <= def->max_gap_s) r1++;
+        int n = r1 - r0 + 1;
+        if (T[r1] - T[r0] > W) {
+            const double *tt = T + r0;
+            int hx = 0, hy = 0, hh1 = 0, hh2 = 0, ns = 0;
+            double pt = NAN, pxs = 0, pys = 0;
+            for (int f = 0; f < n; f++) {
+                double a = tt[f] - 0.5 * W, b = tt[f] + 0.5 * W;
+                if (a < tt[0] - 1e-12 || b > tt[n - 1] + 1e-12) continue;
+                if (a < tt[0]) a = tt[0];
+                if (b > tt[n - 1]) b = tt[n - 1];
+                double sx = integrate_pl(tt, CX + r0, n, a, b, &hx) / (b - a);
+                double sy = integrate_pl(tt, CY + r0, n, a, b, &hy) / (b - a);
+                double ex = integrate_pl(tt, HX + r0, n, a, b, &hh1);
+                double ey = integrate_pl(tt, HY + r0, n, a, b, &hh2);
+                if (ns > 0) {
+                    double dx = sx - pxs, dy = sy - pys, dist = hypot(dx, dy);
+                    double sg = (dx * ex + dy * ey) >= 0 ? 1.0 : -1.0;
+                    sum_signed += sg * dist;
+                    sum_dt += tt[f] - pt;
+                    path += dist;
                 }
+                pxs = sx; pys = sy; pt = tt[f];
+                ns++;
             }
-            r0 = r1 + 1;
         }
-        if (sum_dt > 0) {
-            out->mean_speed_um_s = sum_signed / sum_dt;
-            out->path_length_um = path;
-        }
-        if (isfinite(out->mean_speed_um_s) && isfinite(fbest) && isfinite(out->wavelength_body_lengths) &&
-            out->wave_direction != 0)
-            out->slip = out->mean_speed_um_s * out->wave_direction /
-                        (fbest * out->wavelength_body_lengths * Lmean);
+        r0 = r1 + 1;
     }
-    free(blk);
-    free(T); free(K); free(CX); free(CY); free(HX); free(HY);
+    if (sum_dt > 0) {
+        out->mean_speed_um_s = sum_signed / sum_dt;
+        out->path_length_um = path;
+    }
+    if (isfinite(out->mean_speed_um_s) && isfinite(fbest) && isfinite(out->wavelength_body_lengths) &&
+        out->wave_direction != 0)
+        out->slip = out->mean_speed_um_s * out->wave_direction / (fbest * out->wavelength_body_lengths * w->Lmean);
+}
+
+int sim_kinematics_measure(const double *t, const double *x, const double *y, int nframes,
+                           int npts, int posture_only, const sim_kin_def *def,
+                           sim_kinematics *out, char *err, size_t errlen) {
+    if (!t || !x || !y || !out) return wc_error(WC_EARG, err, errlen, "sim", "kinematics", "missing argument");
+    sim_kin_def dd = sim_kinematics_default_def();
+    if (!def) def = &dd;
+    memset(out, 0, sizeof *out);
+    out->frequency_hz = out->wavelength_body_lengths = out->curvature_amplitude_per_L = NAN;
+    out->amplitude = out->mean_speed_um_s = out->slip = out->heading_change_deg = NAN;
+    out->min_head_tail_distance_body_lengths = out->path_length_um = NAN;
+    out->head_tail_contact_s = NAN;
+    out->length_um = out->duration_s = NAN;
+    out->max_overlap_um = out->max_overlap_t_s = NAN;
+    if (npts < 3) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need skeletons of at least 3 points");
+    if (nframes < 4) return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "need at least 4 frames");
+    kin_work w;
+    memset(&w, 0, sizeof w);
+    w.T = malloc(sizeof(double) * (size_t)nframes);
+    w.K = malloc(sizeof(double) * (size_t)nframes * KC);
+    w.CX = malloc(sizeof(double) * (size_t)nframes);
+    w.CY = malloc(sizeof(double) * (size_t)nframes);
+    w.HX = malloc(sizeof(double) * (size_t)nframes);
+    w.HY = malloc(sizeof(double) * (size_t)nframes);
+    if (!w.T || !w.K || !w.CX || !w.CY || !w.HX || !w.HY) {
+        kin_work_free(&w);
+        return wc_error(WC_ENOMEM, err, errlen, "sim", "kinematics", "out of memory");
+    }
+    kin_frames(t, x, y, nframes, npts, def, &w, out);
+    out->frames_used = w.nv;
+    if (w.nv < 4) {
+        kin_work_free(&w);
+        return wc_error(WC_EVALUE, err, errlen, "sim", "kinematics", "fewer than 4 frames with a usable skeleton");
+    }
+    out->length_um = w.Lmean;
+    out->min_head_tail_distance_body_lengths = w.minht;
+    out->head_tail_contact_s = w.contact;
+    out->duration_s = w.dur = w.T[w.nv - 1] - w.T[0];
+    if (kin_blocks(&w) != WC_OK) {
+        kin_work_free(&w);
+        return wc_error(WC_ENOMEM, err, errlen, "sim", "kinematics", "out of memory");
+    }
+    double fbest = kin_frequency(&w, def);
+    out->frequency_hz = fbest;
+    if (isfinite(fbest)) kin_wave(&w, fbest, out);
+    kin_heading(&w, fbest, out);
+    if (!posture_only) kin_speed(&w, fbest, def, out);
+    kin_work_free(&w);
     return WC_OK;
 }
