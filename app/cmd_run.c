@@ -110,72 +110,6 @@ static int apply_set(scene *sc, const char *a) {
     return 0;
 }
 
-static int write_wcon(FILE *f, const scene *sc, const sim_model *m, const sim_recording *r,
-                      const char *settings, char *err, size_t errlen) {
-    io_recording rec;
-    memset(&rec, 0, sizeof rec);
-    io_worm w;
-    memset(&w, 0, sizeof w);
-    snprintf(rec.format, sizeof rec.format, "wcon");
-    rec.nworms = 1;
-    rec.worms = &w;
-    rec.t_to_s = 1.0;
-    rec.xy_to_um = 1.0;
-    rec.nchunks = 1;
-    snprintf(w.id, sizeof w.id, "1");
-    w.nframes = r->nframes;
-    w.npts = r->npts;
-    w.t = r->t;
-    w.x = r->x;
-    w.y = r->y;
-    w.cx = r->cm_x;
-    w.cy = r->cm_y;
-    w.fps = sc->fps;
-    w.length_um = sim_model_def(m)->body.length_um;
-    w.holds = IO_HOLDS_SKELETON;
-    snprintf(w.head, sizeof w.head, "L");
-    snprintf(w.ventral, sizeof w.ventral, "CW");
-    /* widths (twice the body's radius at each point) give the file its contours */
-    size_t np = (size_t)r->npts, nw = (size_t)r->nframes * np;
-    w.width_um = malloc((nw ? nw : 1) * sizeof *w.width_um);
-    if (!w.width_um) return snprintf(err, errlen, "worm.wcon: out of memory"), -1;
-    sim_body_radius_profile(&sim_model_def(m)->body, r->npts, w.width_um);
-    for (size_t k = nw; k-- > 0;) w.width_um[k] = 2.0 * w.width_um[k % np];
-    /* the metadata through a JSON writer: a scene name is any text (quotes included) */
-    char protocol[512];
-    snprintf(protocol, sizeof protocol,
-             "simulated by wormcrawl run (ODE body, resistive-force drag): scene %s, %d segments, K = %g", sc->name,
-             sim_model_segments(m), sim_model_def(m)->drag.ratio);
-    cli_json cj;
-    wc_json *g = cli_json_open(&cj);
-    wc_json_obj(g);
-    wc_json_key(g, "protocol"); wc_json_str(g, protocol);
-    /* WCON's metadata "media" names what the worm moved in (rft/'s medium table) */
-    const char *media = sim_model_def(m)->drag.medium;
-    if (media[0]) {
-        wc_json_key(g, "media"); wc_json_str(g, media);
-    }
-    wc_json_key(g, "software");
-    wc_json_obj(g);
-    wc_json_key(g, "name"); wc_json_str(g, "wormcrawl run");
-    wc_json_key(g, "version"); wc_json_str(g, WORMCRAWL_VERSION);
-    wc_json_key(g, "settings");
-    wc_json_embed(g, settings); /* null when missing */
-    wc_json_obj_end(g);
-    wc_json_obj_end(g);
-    char *meta = cli_json_take(&cj);
-    if (!meta) {
-        free(w.width_um);
-        snprintf(err, errlen, "worm.wcon: out of memory");
-        return -1;
-    }
-    rec.metadata_json = meta;
-    int rc = io_write_wcon(&rec, wc_write_stdio, f, err, errlen);
-    free(meta);
-    free(w.width_um);
-    return rc == WC_OK ? 0 : -1;
-}
-
 static void write_path(FILE *f, const sim_recording *r) {
     fprintf(f, "t_s,cm_x_um,cm_y_um,heading_rad\n");
     for (int i = 0; i < r->nframes; i++)
@@ -361,7 +295,7 @@ int cmd_run(int argc, char **argv) {
         }
     }
     if (status == CLI_EXIT_OK) {
-        if (write_wcon(aw.f, &sc, model, &rec, settings, err, sizeof err)) {
+        if (scene_result_write_wcon(&sc, &res, settings, wc_write_stdio, aw.f, err, sizeof err) != WC_OK) {
             fprintf(stderr, "wormcrawl run: %s: %s\n", p_wcon, err);
             status = CLI_EXIT_RUNTIME;
         } else {

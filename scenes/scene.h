@@ -111,6 +111,12 @@ typedef struct scene_result {
 int scene_run(const scene *sc, const scene_run_def *def, scene_result *out, char *err, size_t errlen);
 /* Free a result (a zeroed one is fine). */
 void scene_result_free(scene_result *r);
+/* The run as WCON (what `wormcrawl run` writes as worm.wcon): the recording's skeletons, centre
+ * of mass and widths (twice the body's radius profile), metadata protocol / media / software with
+ * the scene's settings (a JSON object text, e.g. scene_json_text; NULL writes null). The arrays are
+ * borrowed from res, not copied. WC_OK or io_write_wcon's / WC_ENOMEM's code, err filled. */
+int scene_result_write_wcon(const scene *sc, const scene_result *res, const char *settings, wc_write_fn fn,
+                            void *ctx, char *err, size_t errlen);
 
 /* ---- parameter grids: the task list of `wormcrawl sweep` --------------------------------- */
 

@@ -6,7 +6,11 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "io/io.h"
+#include "wormcrawl.h"
 
 scene_run_def scene_run_default_def(void) {
     scene_run_def d;
@@ -58,4 +62,74 @@ void scene_result_free(scene_result *r) {
     sim_model_free(r->model);
     memset(r, 0, sizeof *r);
     kin_unknown(&r->kin);
+}
+
+int scene_result_write_wcon(const scene *sc, const scene_result *res, const char *settings, wc_write_fn fn,
+                            void *ctx, char *err, size_t errlen) {
+    const sim_model *m = res->model;
+    const sim_recording *r = &res->rec;
+    /* a borrowed view: the recording's arrays stay the simulation's, only the widths are ours */
+    io_recording rec;
+    memset(&rec, 0, sizeof rec);
+    io_worm w;
+    memset(&w, 0, sizeof w);
+    snprintf(rec.format, sizeof rec.format, "wcon");
+    rec.nworms = 1;
+    rec.worms = &w;
+    rec.t_to_s = 1.0;
+    rec.xy_to_um = 1.0;
+    rec.nchunks = 1;
+    snprintf(w.id, sizeof w.id, "1");
+    w.nframes = r->nframes;
+    w.npts = r->npts;
+    w.t = r->t;
+    w.x = r->x;
+    w.y = r->y;
+    w.cx = r->cm_x;
+    w.cy = r->cm_y;
+    w.fps = sc->fps;
+    w.length_um = sim_model_def(m)->body.length_um;
+    w.holds = IO_HOLDS_SKELETON;
+    snprintf(w.head, sizeof w.head, "L");
+    snprintf(w.ventral, sizeof w.ventral, "CW");
+    /* widths (twice the body's radius at each point) give the file its contours */
+    size_t np = (size_t)r->npts, nw = (size_t)r->nframes * np;
+    w.width_um = malloc((nw ? nw : 1) * sizeof *w.width_um);
+    if (!w.width_um) return wc_fail(WC_ENOMEM, err, errlen, "worm.wcon: out of memory");
+    sim_body_radius_profile(&sim_model_def(m)->body, r->npts, w.width_um);
+    for (size_t k = nw; k-- > 0;) w.width_um[k] = 2.0 * w.width_um[k % np];
+    /* the metadata through a JSON writer: a scene name is any text (quotes included) */
+    char protocol[512];
+    snprintf(protocol, sizeof protocol,
+             "simulated by wormcrawl run (ODE body, resistive-force drag): scene %s, %d segments, K = %g", sc->name,
+             sim_model_segments(m), sim_model_def(m)->drag.ratio);
+    wc_buf mb = {0};
+    wc_json j, *g = &j;
+    wc_json_begin(g, wc_buf_write, &mb);
+    wc_json_obj(g);
+    wc_json_key(g, "protocol"); wc_json_str(g, protocol);
+    /* WCON's metadata "media" names what the worm moved in (rft/'s medium table) */
+    const char *media = sim_model_def(m)->drag.medium;
+    if (media[0]) {
+        wc_json_key(g, "media"); wc_json_str(g, media);
+    }
+    wc_json_key(g, "software");
+    wc_json_obj(g);
+    wc_json_key(g, "name"); wc_json_str(g, "wormcrawl run");
+    wc_json_key(g, "version"); wc_json_str(g, WORMCRAWL_VERSION);
+    wc_json_key(g, "settings");
+    wc_json_embed(g, settings); /* null when missing */
+    wc_json_obj_end(g);
+    wc_json_obj_end(g);
+    char *meta = wc_json_end(g) == WC_OK ? wc_buf_take(&mb) : NULL;
+    wc_buf_free(&mb);
+    if (!meta) {
+        free(w.width_um);
+        return wc_fail(WC_ENOMEM, err, errlen, "worm.wcon: out of memory");
+    }
+    rec.metadata_json = meta;
+    int rc = io_write_wcon(&rec, fn, ctx, err, errlen);
+    free(meta);
+    free(w.width_um);
+    return rc;
 }
