@@ -141,6 +141,9 @@ int cmd_render(int argc, char **argv) {
     if (isfinite(d.from_s) && isfinite(d.to_s) && !(d.to_s > d.from_s))
         return cli_usage_error(CMD, "--to %g must be after --from %g", d.to_s, d.from_s);
     movie_output kind = movie_output_kind(o.output);
+    if (kind == MOVIE_OUT_UNSUPPORTED)
+        return cli_usage_error(CMD, "-o %s: %s is not written here; give OUT.mp4, FRAME.png or a directory", o.output,
+                               movie_unsupported_ext(o.output));
     if (kind == MOVIE_OUT_MP4 && ((d.width | d.height) & 1))
         return cli_usage_error(CMD, "--size: %dx%d: MP4 (H.264, yuv420p) needs an even width and height", d.width,
                                d.height);

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <omp.h>
 
@@ -71,6 +72,8 @@ static const cli_cmd k_cmd = {
     "(KEY: the swept scene keys, 'ratio' for drag.ratio; measures as in 'wormcrawl run';\n"
     "error: empty, or why that task failed, e.g. the health check). Rows do not depend on -j.\n",
     k_opts, CLI_NOPTS(k_opts),
+    "Progress (tasks done, time, an estimate of the time left) is shown on stderr when it is a\n"
+    "terminal.\n"
     "Exit status: 0 all tasks ran, 1 some task failed (its row says why; the table is still\n"
     "written) or a file could not be written, 2 bad usage or scene.\n",
     1, 1, "no scene file given", "more than one scene given ('%s')"};
@@ -172,9 +175,13 @@ static int tasks_init(tasks *t, const scene *base, const scene_grid *g, long nta
 
 /* Run the tasks not resumed, in parallel; finished rows go to the journal as they come. */
 static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs, int timing, FILE *jf) {
-    int nrun = 0;
+    int nrun = 0, todo = 0, done = 0;
     if (jobs <= 0) jobs = omp_get_num_procs();
     if (jobs > t->n) jobs = t->n > 0 ? t->n : 1;
+    for (int j = 0; j < t->n; j++) todo += t->text[j] == NULL;
+    const int tty = todo > 0 && isatty(2); /* progress on a terminal only */
+    const double t0 = cli_now();
+    if (tty) fprintf(stderr, "swept 0/%d tasks", todo);
 #pragma omp parallel for schedule(dynamic) num_threads(jobs) reduction(+ : nrun)
     for (int j = 0; j < t->n; j++) {
         if (t->text[j]) continue;
@@ -187,7 +194,18 @@ static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs,
 #pragma omp critical(sweep_journal)
             batch_journal_append(jf, t->hash[j], t->text[j]);
         }
+        if (tty) {
+#pragma omp critical(sweep_progress)
+            {
+                double el = cli_now() - t0;
+                done++;
+                fprintf(stderr, "\rswept %d/%d tasks, %.0f s, about %.0f s left ", done, todo, el,
+                        el / done * (todo - done));
+                fflush(stderr);
+            }
+        }
     }
+    if (tty) fputc('\n', stderr);
     return nrun;
 }
 

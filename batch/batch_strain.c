@@ -229,6 +229,7 @@ int batch_strain_files(const batch_strain *s, int n, const char *table, const ch
             b[i].ci_lo = s[i].med_lo;
             b[i].ci_hi = s[i].med_hi;
             b[i].nunbounded = s[i].nunbounded;
+            b[i].ndiverged = s[i].ndiverged;
         }
         qsort(b, (size_t)n, sizeof *b, cmp_bar);
         t.bars = b;

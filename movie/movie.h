@@ -83,7 +83,7 @@ int movie_paths_load(const char *csv, const movie_source *on, movie_paths *p, ch
 void movie_paths_free(movie_paths *p);
 
 typedef enum { MOVIE_CAMERA_FOLLOW = 0, MOVIE_CAMERA_PLATE = 1 } movie_camera;
-typedef enum { MOVIE_OUT_MP4 = 0, MOVIE_OUT_DIR = 1, MOVIE_OUT_PNG = 2 } movie_output;
+typedef enum { MOVIE_OUT_MP4 = 0, MOVIE_OUT_DIR = 1, MOVIE_OUT_PNG = 2, MOVIE_OUT_UNSUPPORTED = 3 } movie_output;
 
 typedef struct movie_def {
     int width, height;    /* px (640x480; even for MP4) */
@@ -98,8 +98,12 @@ typedef struct movie_def {
 } movie_def;
 
 movie_def movie_default_def(void);
-/* What an output path means: "*.mp4" a movie, "*.png" one frame, anything else a directory. */
+/* What an output path means: "*.mp4" a movie, "*.png" one frame, a name ending in another movie
+ * or image format (.avi .mov .mkv .webm .gif .jpg ...: movie_unsupported_ext) unsupported —
+ * refused by movie_render, never a folder of PNGs under that name — anything else a directory. */
 movie_output movie_output_kind(const char *path);
+/* The movie or image extension path ends in that is not written here (".avi"), or NULL. */
+const char *movie_unsupported_ext(const char *path);
 
 typedef struct movie_stats {
     int frames;           /* frames written */

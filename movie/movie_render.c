@@ -31,8 +31,19 @@ movie_def movie_default_def(void) {
     return d;
 }
 
+const char *movie_unsupported_ext(const char *path) {
+    static const char *const ext[] = {".avi", ".mov", ".mkv", ".webm", ".gif", ".m4v", ".mpg", ".mpeg", ".wmv",
+                                      ".flv", ".ogv", ".ts",  ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp",
+                                      ".svg", ".pdf", ".apng", NULL};
+    for (const char *const *e = ext; *e; e++)
+        if (wc_path_has_ext(path, *e)) return *e;
+    return NULL;
+}
+
 movie_output movie_output_kind(const char *path) {
-    return wc_path_has_ext(path, ".mp4") ? MOVIE_OUT_MP4 : wc_path_has_ext(path, ".png") ? MOVIE_OUT_PNG : MOVIE_OUT_DIR;
+    if (wc_path_has_ext(path, ".mp4")) return MOVIE_OUT_MP4;
+    if (wc_path_has_ext(path, ".png")) return MOVIE_OUT_PNG;
+    return movie_unsupported_ext(path) ? MOVIE_OUT_UNSUPPORTED : MOVIE_OUT_DIR;
 }
 
 /* ---- postures ------------------------------------------------------------------------------- */
@@ -397,6 +408,11 @@ int movie_render(const movie_def *d, const movie_source *a, const movie_source *
     if (stats) memset(stats, 0, sizeof *stats);
     if (!d || !a || a->nframes < 1 || !output || (b && b->nframes < 1))
         return wc_fail(WC_EARG, err, errlen, "movie: render: nothing to draw");
+    if (movie_output_kind(output) == MOVIE_OUT_UNSUPPORTED)
+        return wc_fail(WC_EARG, err, errlen,
+                       "%s: %s is not written here: give OUT.mp4 (H.264), FRAME.png or a directory for PNG frames "
+                       "(convert with ffmpeg afterwards)",
+                       output, movie_unsupported_ext(output));
     job *j = calloc(1, sizeof *j);
     if (!j) return wc_fail(WC_ENOMEM, err, errlen, "%s: out of memory", output);
     j->d = d;

@@ -39,7 +39,9 @@ typedef struct plot_fig {
     int width, height;          /* pixels */
     const char *title;          /* first line, bold (UTF-8), may be NULL */
     const char *subtitle;       /* second line, may be NULL */
-    const plot_line *lines;     /* drawn in order; legend in the same order */
+    const plot_line *lines;     /* drawn in order; legend in the same order. A line that a later
+                                   one covers (the same points within 1.5 px: the best fit when it
+                                   is no slip) is drawn solid and wider, a band around the other */
     int nlines;
     const double *skel_x, *skel_y; /* [nskel*skel_npts] um, or NULL */
     int skel_npts, nskel;
@@ -105,12 +107,15 @@ typedef struct plot_strain_bar {
     double ci_lo, ci_hi;     /* the median 95 % interval of the strain's fits (NaN: none; ci_hi
                                 INFINITY: no upper bound) */
     int nunbounded;          /* fits whose interval has no upper bound */
+    int ndiverged;           /* fits that diverged (no slip fits best); when every fit did (no
+                                median), an open triangle at the top marks the strain */
 } plot_strain_bar;
 
 /* Strains (in the given order, e.g. by median K) along x, K on a log y axis: a bar for the
  * 25-75 % range and a dot at the median of each, beside it a line for the median 95 % interval
- * (an arrow at the top when it has no upper bound), labelled "strain (n, u unbounded)". Writes
- * PNG to f; 0 or -1 with err. */
+ * (an arrow at the top when it has no upper bound), labelled "strain (n, u unbounded, d
+ * diverged)"; a strain whose fits all diverged gets an open red triangle at the top edge. The
+ * figure is at least as wide as its title. Writes PNG to f; 0 or -1 with err. */
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen);
 

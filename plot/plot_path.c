@@ -75,12 +75,35 @@ static void set_dash(cairo_t *cr, plot_dash d, double lw) {
     }
 }
 
-static void stroke_line(cairo_t *cr, const xform *t, const plot_line *l, double scale) {
-    double lw = l->width * scale;
+/* The width (px) a later line covering line k needs it to be drawn at to show beside it, or 0 when
+ * none covers it: a later line with the same points, each within 1.5 px (e.g. the best fit when it
+ * is no slip). */
+static double covered_width(const plot_fig *fig, int k, const xform *t, double scale) {
+    const plot_line *a = &fig->lines[k];
+    double w = 0;
+    for (int m = k + 1; m < fig->nlines; m++) {
+        const plot_line *b = &fig->lines[m];
+        if (b->n != a->n || a->n == 0) continue;
+        int same = 1;
+        for (int i = 0; i < a->n && same; i++) {
+            int fa = isfinite(a->x[i]) && isfinite(a->y[i]), fb = isfinite(b->x[i]) && isfinite(b->y[i]);
+            if (fa != fb) same = 0;
+            else if (fa) same = hypot(a->x[i] - b->x[i], a->y[i] - b->y[i]) * t->s <= 1.5;
+        }
+        if (same) w = fmax(w, b->width * scale);
+    }
+    return w;
+}
+
+/* cover: 0, or the width of a later line drawn over this one (then it is drawn solid and wider,
+ * a band on both sides of the other). */
+static void stroke_line(cairo_t *cr, const xform *t, const plot_line *l, double scale, double cover) {
+    double lw = cover > 0 ? fmax(l->width * scale, cover + 4.0 * scale) : l->width * scale;
+    plot_dash dash = cover > 0 ? PLOT_SOLID : l->dash;
     cairo_set_line_width(cr, lw);
-    cairo_set_line_cap(cr, l->dash == PLOT_DOTTED ? CAIRO_LINE_CAP_ROUND : CAIRO_LINE_CAP_BUTT);
+    cairo_set_line_cap(cr, dash == PLOT_DOTTED ? CAIRO_LINE_CAP_ROUND : CAIRO_LINE_CAP_BUTT);
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-    set_dash(cr, l->dash, lw);
+    set_dash(cr, dash, lw);
     cairo_set_source_rgb(cr, l->rgb[0], l->rgb[1], l->rgb[2]);
     int pen = 0;
     for (int i = 0; i < l->n; i++) {
@@ -246,7 +269,7 @@ static void draw(cairo_t *cr, const plot_fig *fig) {
             stroke_skeleton(cr, &t, fig->skel_x + (size_t)k * fig->skel_npts,
                             fig->skel_y + (size_t)k * fig->skel_npts, fig->skel_npts, 3.0 * sc);
     }
-    for (int k = 0; k < fig->nlines; k++) stroke_line(cr, &t, &fig->lines[k], sc);
+    for (int k = 0; k < fig->nlines; k++) stroke_line(cr, &t, &fig->lines[k], sc, covered_width(fig, k, &t, sc));
     if (fig->skel_x && fig->skel_npts > 1 && fig->nskel > 0) {
         cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
         stroke_skeleton(cr, &t, fig->skel_x, fig->skel_y, fig->skel_npts, 4.0 * sc);

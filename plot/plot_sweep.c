@@ -318,6 +318,17 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
     int W = 120 + 28 * (nb > 8 ? nb : 8), H = 520;
+    if (title) { /* never narrower than the title */
+        cairo_surface_t *m = cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1);
+        cairo_t *mc = cairo_create(m);
+        cairo_select_font_face(mc, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+        cairo_set_font_size(mc, 15);
+        cairo_text_extents_t e;
+        cairo_text_extents(mc, title, &e);
+        cairo_destroy(mc);
+        cairo_surface_destroy(m);
+        if (e.x_advance + 40 > W) W = (int)ceil(e.x_advance + 40);
+    }
     if (W > 6000) W = 6000;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < nb; i++) {
@@ -345,6 +356,14 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
             cairo_set_source_rgb(cr, 0.8, 0.1, 0.1);
             cairo_arc(cr, x, ax_y(&a, b[i].median), 4, 0, 2 * M_PI);
             cairo_fill(cr);
+        } else if (b[i].n > 0 && b[i].ndiverged == b[i].n) { /* all diverged: K beyond the axis */
+            cairo_set_source_rgb(cr, 0.8, 0.1, 0.1);
+            cairo_set_line_width(cr, 2);
+            cairo_move_to(cr, x - 6, a.py0 + 12);
+            cairo_line_to(cr, x, a.py0 + 2);
+            cairo_line_to(cr, x + 6, a.py0 + 12);
+            cairo_close_path(cr);
+            cairo_stroke(cr);
         }
         if (!isnan(b[i].ci_hi) && !isnan(b[i].ci_lo)) { /* the median 95 % interval, beside the bar */
             double ylo = b[i].ci_lo > 0 ? ax_y(&a, fmax(b[i].ci_lo, pow(10, l0))) : a.py1;
@@ -366,11 +385,12 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
         cairo_save(cr);
         cairo_translate(cr, x, a.py1 + 6);
         cairo_rotate(cr, M_PI / 2.5);
-        char lab[160];
-        if (b[i].nunbounded > 0)
-            snprintf(lab, sizeof lab, "%s (%d, %d unbounded)", b[i].strain ? b[i].strain : "?", b[i].n, b[i].nunbounded);
-        else
-            snprintf(lab, sizeof lab, "%s (%d)", b[i].strain ? b[i].strain : "?", b[i].n);
+        char lab[200];
+        int o = snprintf(lab, sizeof lab, "%s (%d", b[i].strain ? b[i].strain : "?", b[i].n);
+        if (b[i].nunbounded > 0) o += snprintf(lab + o, sizeof lab - (size_t)o, ", %d unbounded", b[i].nunbounded);
+        if (b[i].ndiverged > 0 && o < (int)sizeof lab)
+            o += snprintf(lab + o, sizeof lab - (size_t)o, ", %d diverged", b[i].ndiverged);
+        if (o < (int)sizeof lab) snprintf(lab + o, sizeof lab - (size_t)o, ")");
         cairo_move_to(cr, 0, 4);
         cairo_show_text(cr, lab);
         cairo_restore(cr);

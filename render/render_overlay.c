@@ -196,6 +196,54 @@ static void format_length(double um, char *buf, size_t n) {
     }
 }
 
+/* Draw text within maxw px from (x, y): at scale when it fits, else one scale smaller, else
+ * wrapped at spaces (a word longer than a line is broken inside) onto up to 4 lines, the last
+ * ending in "..." when more is left. Returns the height used, px; *wout the widest line. */
+static int draw_fitted(render_image *im, int x, int y, int maxw, const char *text, int scale, const uint8_t fg[3],
+                       const uint8_t halo[3], int *wout) {
+    if (scale > 1 && render_text_width(text, scale) > maxw) scale--;
+    int line_h = RENDER_FONT_ROWS * scale + 2 * scale;
+    *wout = render_text_width(text, scale);
+    if (*wout <= maxw || maxw <= 0) {
+        render_draw_text(im, x, y, text, scale, fg, halo);
+        return RENDER_FONT_ROWS * scale;
+    }
+    char line[512];
+    const char *p = text;
+    int nl = 0;
+    *wout = 0;
+    while (*p && nl < 4) {
+        while (*p == ' ') p++;
+        size_t n = 0, last_space = 0;
+        line[0] = 0;
+        /* grow the line a byte (a whole UTF-8 character) at a time while it fits */
+        while (p[n] && n + 4 < sizeof line) {
+            size_t k = n + 1;
+            while (((unsigned char)p[k] & 0xC0) == 0x80) k++;
+            memcpy(line, p, k);
+            line[k] = 0;
+            if (render_text_width(line, scale) > maxw) break;
+            n = k;
+            if (p[n] == ' ') last_space = n;
+        }
+        if (p[n] && last_space > 0) n = last_space; /* break at the last space that fits */
+        if (n == 0) n = 1;
+        memcpy(line, p, n);
+        line[n] = 0;
+        p += n;
+        if (nl == 3 && *p) { /* out of lines: mark the cut */
+            size_t m = strlen(line);
+            while (m > 0 && render_text_width(line, scale) + render_text_width("...", scale) > maxw) line[--m] = 0;
+            strcat(line, "...");
+        }
+        render_draw_text(im, x, y + nl * line_h, line, scale, fg, halo);
+        int w = render_text_width(line, scale);
+        if (w > *wout) *wout = w;
+        nl++;
+    }
+    return nl * line_h - 2 * scale;
+}
+
 void render_draw_overlays(render_image *im, const render_def *def, const render_frame_desc *f) {
     int scale = im->h >= 1000 ? 3 : (im->h >= 300 ? 2 : 1);
     int margin = 6 * scale;
@@ -212,15 +260,13 @@ void render_draw_overlays(render_image *im, const render_def *def, const render_
         render_image sub = *im;
         sub.x0 = x0;
         sub.x1 = x0 + pw;
-        int title_w = 0;
-        if (pan->title && pan->title[0]) {
-            render_draw_text(&sub, x0 + margin, margin, pan->title, scale, fg, halo);
-            title_w = render_text_width(pan->title, scale);
-        }
+        int title_w = 0, title_h = line_h;
+        if (pan->title && pan->title[0]) /* within the panel: smaller, or wrapped, when it is long */
+            title_h = draw_fitted(&sub, x0 + margin, margin, pw - 2 * margin, pan->title, scale, fg, halo, &title_w);
         if (pan->label && pan->label[0]) {
             int tw = render_text_width(pan->label, scale);
-            /* beside the title if both fit, else on the next line */
-            int y = (title_w > 0 && margin + title_w + 3 * margin + tw > pw) ? margin + line_h + 2 * scale : margin;
+            /* beside the title if both fit, else below it */
+            int y = (title_w > 0 && margin + title_w + 3 * margin + tw > pw) ? margin + title_h + 2 * scale : margin;
             render_draw_text(&sub, x0 + pw - margin - tw, y, pan->label, scale, fg, halo);
         }
         if (pan->scale_bar_um >= 0 && pan->camera.width_um > 0) {
