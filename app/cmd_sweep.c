@@ -180,7 +180,7 @@ static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs,
     if (jobs > t->n) jobs = t->n > 0 ? t->n : 1;
     for (int j = 0; j < t->n; j++) todo += t->text[j] == NULL;
     const int tty = todo > 0 && isatty(2); /* progress on a terminal only */
-    const double t0 = cli_now();
+    const double t0 = wc_now();
     if (tty) fprintf(stderr, "swept 0/%d tasks", todo);
 #pragma omp parallel for schedule(dynamic) num_threads(jobs) reduction(+ : nrun)
     for (int j = 0; j < t->n; j++) {
@@ -197,7 +197,7 @@ static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs,
         if (tty) {
 #pragma omp critical(sweep_progress)
             {
-                double el = cli_now() - t0;
+                double el = wc_now() - t0;
                 done++;
                 fprintf(stderr, "\rswept %d/%d tasks, %.0f s, about %.0f s left ", done, todo, el,
                         el / done * (todo - done));
