@@ -115,6 +115,11 @@ void scene_result_free(scene_result *r);
  * of mass and widths (twice the body's radius profile), metadata protocol / media / software with
  * the scene's settings (a JSON object text, e.g. scene_json_text; NULL writes null). The arrays are
  * borrowed from res, not copied. WC_OK or io_write_wcon's / WC_ENOMEM's code, err filled. */
+/* The run's summary.json: the scene, the model's drag and timeline, the run's numbers (steps,
+ * health, wall time) and the gait's measures, the settings text embedded; one line. WC_OK, or
+ * WC_EWRITE (fn failed) / WC_EARG. */
+int scene_result_write_summary(const scene *sc, const scene_result *res, const char *settings, wc_write_fn fn,
+                               void *ctx);
 int scene_result_write_wcon(const scene *sc, const scene_result *res, const char *settings, wc_write_fn fn,
                             void *ctx, char *err, size_t errlen);
 
