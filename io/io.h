@@ -255,6 +255,8 @@ void io_atomic_abort(io_atomic *a);
 void io_csv_field(FILE *f, const char *s);
 void io_csv_num(FILE *f, double v);
 
+/* Free a worm's arrays (t, x, y, cx, cy, width_um) and set them NULL; the struct stays. */
+void io_worm_free(io_worm *w);
 /* Keep only worm k of rec (freeing the others' arrays): rec then holds one worm. IO_EARG when k
  * is out of range. */
 int io_recording_keep_worm(io_recording *rec, int k);

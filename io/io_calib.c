@@ -22,15 +22,6 @@ static void scale(double *v, size_t n, double s) {
     for (size_t i = 0; i < n; i++) v[i] *= s;
 }
 
-static void free_worm(io_worm *w) {
-    free(w->t);
-    free(w->x);
-    free(w->y);
-    free(w->cx);
-    free(w->cy);
-    free(w->width_um);
-}
-
 int io_apply_read_def(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     io_read_def dd = io_read_default_def();
     if (!def) def = &dd;
@@ -102,7 +93,7 @@ int io_apply_read_def(const char *path, const io_read_def *def, io_recording *re
         int k = 0;
         for (int i = 0; i < rec->nworms; i++) {
             if (rec->worms[i].nframes >= def->min_frames) rec->worms[k++] = rec->worms[i];
-            else free_worm(&rec->worms[i]);
+            else io_worm_free(&rec->worms[i]);
         }
         rec->worms_dropped = rec->nworms - k;
         rec->nworms = k;

@@ -161,15 +161,7 @@ int io_read(const char *path, const io_read_def *def, io_recording *rec, char *e
 
 void io_recording_free(io_recording *rec) {
     if (!rec) return;
-    for (int i = 0; i < rec->nworms; i++) {
-        io_worm *w = &rec->worms[i];
-        free(w->t);
-        free(w->x);
-        free(w->y);
-        free(w->cx);
-        free(w->cy);
-        free(w->width_um);
-    }
+    for (int i = 0; i < rec->nworms; i++) io_worm_free(&rec->worms[i]);
     free(rec->worms);
     free(rec->metadata_json);
     memset(rec, 0, sizeof *rec);

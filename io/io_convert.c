@@ -45,16 +45,6 @@ const char *io_out_format_name(io_out_format f) {
     }
 }
 
-static void free_worm(io_worm *w) {
-    free(w->t);
-    free(w->x);
-    free(w->y);
-    free(w->cx);
-    free(w->cy);
-    free(w->width_um);
-    memset(w, 0, sizeof *w);
-}
-
 int io_recording_window(io_recording *rec, double from_s, double to_s, int max_frames, char *err,
                         size_t errlen) {
     if (!isnan(from_s) && !isnan(to_s) && !(from_s <= to_s))
@@ -99,7 +89,7 @@ static int keep_worm(io_recording *rec, const char *in, const char *id, char *er
         return wc_error(WC_EARG, err, errlen, in, "--worm", "no worm '%s' (worms: %s)", id, ids[0] ? ids : "none");
     }
     for (int i = 0; i < rec->nworms; i++)
-        if (i != k) free_worm(&rec->worms[i]);
+        if (i != k) io_worm_free(&rec->worms[i]);
     if (k != 0) rec->worms[0] = rec->worms[k];
     rec->nworms = 1;
     return WC_OK;

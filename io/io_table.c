@@ -34,18 +34,21 @@ const char *io_holds_name(io_holds h) {
     return "unknown";
 }
 
+void io_worm_free(io_worm *w) {
+    if (!w) return;
+    free(w->t);
+    free(w->x);
+    free(w->y);
+    free(w->cx);
+    free(w->cy);
+    free(w->width_um);
+    w->t = w->x = w->y = w->cx = w->cy = w->width_um = NULL;
+}
+
 int io_recording_keep_worm(io_recording *rec, int k) {
     if (!rec || k < 0 || k >= rec->nworms) return WC_EARG;
-    for (int i = 0; i < rec->nworms; i++) {
-        if (i == k) continue;
-        io_worm *w = &rec->worms[i];
-        free(w->t);
-        free(w->x);
-        free(w->y);
-        free(w->cx);
-        free(w->cy);
-        free(w->width_um);
-    }
+    for (int i = 0; i < rec->nworms; i++)
+        if (i != k) io_worm_free(&rec->worms[i]);
     if (k != 0) rec->worms[0] = rec->worms[k];
     rec->nworms = 1;
     return WC_OK;
