@@ -317,7 +317,7 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
 
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
-    int W = 120 + 28 * (nb > 8 ? nb : 8), H = 520;
+    int W = 120 + 28 * (nb > 14 ? nb : 14), H = 560; /* room for the title and "strain (n, u unbounded)" */
     if (W > 6000) W = 6000;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < nb; i++) {
@@ -330,7 +330,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
     if (l1 <= l0) l1 = l0 + 1;
     cairo_surface_t *sf;
     cairo_t *cr = page(W, H, title, 15, 12, &sf);
-    axes a = {80, W - 20.0, 50, H - 130.0, -0.5, nb - 0.5, l0, l1, 1};
+    axes a = {80, W - 20.0, 50, H - 170.0, -0.5, nb - 0.5, l0, l1, 1};
     if (nb == 0) a.x1 = 0.5;
     draw_axes(cr, &a, NULL, "fitted drag ratio K", 0);
     for (int i = 0; i < nb; i++) {
