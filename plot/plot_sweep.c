@@ -315,20 +315,41 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
     return finish(sf, cr, f, err, errlen);
 }
 
+/* a strain's label: "strain (n, u unbounded, d diverged)" */
+static void strain_label(const plot_strain_bar *b, char *lab, size_t n) {
+    int o = snprintf(lab, n, "%s (%d", b->strain ? b->strain : "?", b->n);
+    if (b->nunbounded > 0 && o < (int)n) o += snprintf(lab + o, n - (size_t)o, ", %d unbounded", b->nunbounded);
+    if (b->ndiverged > 0 && o < (int)n) o += snprintf(lab + o, n - (size_t)o, ", %d diverged", b->ndiverged);
+    if (o < (int)n) snprintf(lab + o, n - (size_t)o, ")");
+}
+
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
-    int W = 120 + 28 * (nb > 8 ? nb : 8), H = 560; /* 170 px for "strain (n, u unbounded)" */
-    if (title) { /* never narrower than the title */
+    int W = 120 + 28 * (nb > 8 ? nb : 8);
+    double bottom = 60; /* below the axes: the rotated labels' height */
+    {
         cairo_surface_t *m = cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1);
         cairo_t *mc = cairo_create(m);
-        cairo_select_font_face(mc, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-        cairo_set_font_size(mc, 15);
         cairo_text_extents_t e;
-        cairo_text_extents(mc, title, &e);
+        if (title) { /* never narrower than the title */
+            cairo_select_font_face(mc, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+            cairo_set_font_size(mc, 15);
+            cairo_text_extents(mc, title, &e);
+            if (e.x_advance + 40 > W) W = (int)ceil(e.x_advance + 40);
+        }
+        cairo_select_font_face(mc, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+        cairo_set_font_size(mc, 11);
+        for (int i = 0; i < nb; i++) {
+            char lab[200];
+            strain_label(&b[i], lab, sizeof lab);
+            cairo_text_extents(mc, lab, &e);
+            bottom = fmax(bottom, e.x_advance * sin(M_PI / 2.5) + 30);
+        }
         cairo_destroy(mc);
         cairo_surface_destroy(m);
-        if (e.x_advance + 40 > W) W = (int)ceil(e.x_advance + 40);
     }
+    if (bottom > 400) bottom = 400;
+    const int H = 390 + (int)ceil(bottom);
     if (W > 6000) W = 6000;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < nb; i++) {
@@ -341,7 +362,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
     if (l1 <= l0) l1 = l0 + 1;
     cairo_surface_t *sf;
     cairo_t *cr = page(W, H, title, 15, 12, &sf);
-    axes a = {80, W - 20.0, 50, H - 170.0, -0.5, nb - 0.5, l0, l1, 1};
+    axes a = {80, W - 20.0, 50, H - bottom, -0.5, nb - 0.5, l0, l1, 1};
     if (nb == 0) a.x1 = 0.5;
     draw_axes(cr, &a, NULL, "fitted drag ratio K", 0);
     for (int i = 0; i < nb; i++) {
@@ -386,11 +407,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
         cairo_translate(cr, x, a.py1 + 6);
         cairo_rotate(cr, M_PI / 2.5);
         char lab[200];
-        int o = snprintf(lab, sizeof lab, "%s (%d", b[i].strain ? b[i].strain : "?", b[i].n);
-        if (b[i].nunbounded > 0) o += snprintf(lab + o, sizeof lab - (size_t)o, ", %d unbounded", b[i].nunbounded);
-        if (b[i].ndiverged > 0 && o < (int)sizeof lab)
-            o += snprintf(lab + o, sizeof lab - (size_t)o, ", %d diverged", b[i].ndiverged);
-        if (o < (int)sizeof lab) snprintf(lab + o, sizeof lab - (size_t)o, ")");
+        strain_label(&b[i], lab, sizeof lab);
         cairo_move_to(cr, 0, 4);
         cairo_show_text(cr, lab);
         cairo_restore(cr);
