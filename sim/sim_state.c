@@ -63,6 +63,106 @@ static double chain_heading(const double *px, const double *py, int npts) {
     return sim_skeleton_heading(px, py, npts);
 }
 
+/* The segments' bodies, straight along -x from the head at the origin (head pointing +x; joint
+ * anchors are stored in body coordinates, so the joints are attached here and the pose comes
+ * after), each with its normal-velocity motor under the implicit scheme. */
+static void create_bodies(const sim_model *m, sim_state *s) {
+    const sim_def *d = &m->def;
+    const int n = m->n;
+    const double l = m->l;
+    const int implicit = d->drag.scheme == SIM_SCHEME_IMPLICIT, linear = d->drag.law == SIM_DRAG_LINEAR;
+    for (int i = 0; i < n; i++) {
+        dBodyID b = dBodyCreate(s->world);
+        s->body[i] = b;
+        dBodySetPosition(b, -(i + 0.5) * l, 0, 0);
+        /* the implicit scheme sets the augmented masses every step (stage_drag) */
+        set_mass(b, m->m_phys[i], m->I_phys[i], m->I_ax[i]);
+        dBodySetGyroscopicMode(b, 0);
+        dBodySetFiniteRotationMode(b, 1);
+        dBodySetFiniteRotationAxis(b, 0, 0, 1);
+        if (implicit && (!linear || d->drag.ratio > 1.0 || d->drag.quadrature == SIM_QUAD_SMOOTH)) {
+            dJointID lm = dJointCreateLMotor(s->world, 0);
+            dJointAttach(lm, b, 0);
+            dJointSetLMotorNumAxes(lm, 1);
+            dJointSetLMotorAxis(lm, 0, 1, 0, 1, 0); /* body-fixed normal */
+            dJointSetLMotorParam(lm, dParamFMax, dInfinity);
+            dJointSetLMotorParam(lm, dParamVel, 0);
+            s->lmotor[i] = lm;
+        }
+    }
+}
+
+/* The joints between segments: a planar pin from two distance rows, and the angular motor that
+ * carries the joint's stiffness and damping. */
+static void create_joints(const sim_model *m, sim_state *s) {
+    const int n = m->n;
+    const double l = m->l, dt = m->dt;
+    for (int j = 0; j < n - 1; j++) {
+        /* A planar pin joint from two distance constraints (ODE's DBall joint, one row each):
+         * the joint point P on segment j+1 keeps its distance l/2 from two points of segment j,
+         * its centre (a row along the tangent) and P + (l/2) n (a row along the normal). Unlike
+         * a ball joint this adds no out-of-plane row: 2 rows instead of 3, which makes the
+         * direct solver about twice as fast. */
+        double pjx = -(j + 1) * l;
+        dJointID d1 = dJointCreateDBall(s->world, 0);
+        dJointAttach(d1, s->body[j], s->body[j + 1]);
+        dJointSetDBallAnchor1(d1, pjx + 0.5 * l, 0, 0);
+        dJointSetDBallAnchor2(d1, pjx, 0, 0);
+        dJointID d2 = dJointCreateDBall(s->world, 0);
+        dJointAttach(d2, s->body[j], s->body[j + 1]);
+        dJointSetDBallAnchor1(d2, pjx, 0.5 * l, 0);
+        dJointSetDBallAnchor2(d2, pjx, 0, 0);
+        s->ball[2 * j] = d1;
+        s->ball[2 * j + 1] = d2;
+        dJointID am = dJointCreateAMotor(s->world, 0);
+        dJointAttach(am, s->body[j + 1], s->body[j]); /* rate = omega_{j+1} - omega_j */
+        dJointSetAMotorMode(am, dAMotorUser);
+        dJointSetAMotorNumAxes(am, 1);
+        dJointSetAMotorAxis(am, 0, 0, 0, 0, 1);
+        dJointSetAMotorParam(am, dParamFMax, dInfinity);
+        dJointSetAMotorParam(am, dParamVel, 0);
+        dJointSetAMotorParam(am, dParamCFM, 1.0 / (m->kj * dt + m->cj));
+        s->amotor[j] = am;
+    }
+}
+
+/* Pose in the commanded posture at t = 0: heading0_rad, centroid at (x0_um, y0_um), at rest. */
+static void pose_initial(const sim_model *m, sim_state *s) {
+    const sim_def *d = &m->def;
+    const int n = m->n;
+    const double l = m->l;
+    neuro_preferred(m->neuro, s->neuro, s->kappa);
+    double *phi = s->phi;
+    phi[0] = 0.0;
+    sim_joint_targets(m, s->kappa, s->theta_cmd);
+    for (int j = 0; j < n - 1; j++) phi[j + 1] = phi[j] + s->theta_cmd[j];
+    s->px[0] = 0;
+    s->py[0] = 0;
+    for (int i = 0; i < n; i++) {
+        s->px[i + 1] = s->px[i] - l * cos(phi[i]);
+        s->py[i + 1] = s->py[i] - l * sin(phi[i]);
+    }
+    double rot = d->heading0_rad - chain_heading(s->px, s->py, n + 1);
+    double cr = cos(rot), sr = sin(rot);
+    double cxs = 0, cys = 0;
+    for (int i = 0; i < n; i++) {
+        cxs += 0.5 * (s->px[i] + s->px[i + 1]);
+        cys += 0.5 * (s->py[i] + s->py[i + 1]);
+    }
+    cxs /= n;
+    cys /= n;
+    double x0 = d->x0_um / d->body.length_um, y0 = d->y0_um / d->body.length_um;
+    for (int i = 0; i < n; i++) {
+        double cx = 0.5 * (s->px[i] + s->px[i + 1]) - cxs, cy = 0.5 * (s->py[i] + s->py[i + 1]) - cys;
+        double p = phi[i] + rot;
+        dBodySetPosition(s->body[i], x0 + cr * cx - sr * cy, y0 + sr * cx + cr * cy, 0);
+        dQuaternion q = {cos(0.5 * p), 0, 0, sin(0.5 * p)};
+        dBodySetQuaternion(s->body[i], q);
+        dBodySetLinearVel(s->body[i], 0, 0, 0);
+        dBodySetAngularVel(s->body[i], 0, 0, 0);
+    }
+}
+
 int sim_state_create(const sim_model *m, sim_state **out, char *err, size_t errlen) {
     if (out) *out = NULL;
     if (!m || !out) return wc_error(WC_EARG, err, errlen, "sim", "state", "missing argument");
@@ -101,9 +201,6 @@ int sim_state_create(const sim_model *m, sim_state **out, char *err, size_t errl
         return rc; /* neuro's own status and message */
     }
     const sim_def *d = &m->def;
-    double l = m->l, dt = m->dt;
-    int implicit = d->drag.scheme == SIM_SCHEME_IMPLICIT;
-    int linear = d->drag.law == SIM_DRAG_LINEAR;
 
     s->world = dWorldCreate();
     if (!s->world) {
@@ -125,91 +222,15 @@ int sim_state_create(const sim_model *m, sim_state **out, char *err, size_t errl
     dWorldSetLinearDamping(s->world, 0);
     dWorldSetAngularDamping(s->world, 0);
 
-    /* Build straight along -x from the head at the origin (head pointing +x), attach the joints
-     * there, then pose: joint anchors are stored in body coordinates. */
-    for (int i = 0; i < n; i++) {
-        dBodyID b = dBodyCreate(s->world);
-        s->body[i] = b;
-        dBodySetPosition(b, -(i + 0.5) * l, 0, 0);
-        /* the implicit scheme sets the augmented masses every step (stage_drag) */
-        set_mass(b, m->m_phys[i], m->I_phys[i], m->I_ax[i]);
-        dBodySetGyroscopicMode(b, 0);
-        dBodySetFiniteRotationMode(b, 1);
-        dBodySetFiniteRotationAxis(b, 0, 0, 1);
-        if (implicit && (!linear || d->drag.ratio > 1.0 || d->drag.quadrature == SIM_QUAD_SMOOTH)) {
-            dJointID lm = dJointCreateLMotor(s->world, 0);
-            dJointAttach(lm, b, 0);
-            dJointSetLMotorNumAxes(lm, 1);
-            dJointSetLMotorAxis(lm, 0, 1, 0, 1, 0); /* body-fixed normal */
-            dJointSetLMotorParam(lm, dParamFMax, dInfinity);
-            dJointSetLMotorParam(lm, dParamVel, 0);
-            s->lmotor[i] = lm;
-        }
-    }
-    for (int j = 0; j < n - 1; j++) {
-        /* A planar pin joint from two distance constraints (ODE's DBall joint, one row each):
-         * the joint point P on segment j+1 keeps its distance l/2 from two points of segment j,
-         * its centre (a row along the tangent) and P + (l/2) n (a row along the normal). Unlike
-         * a ball joint this adds no out-of-plane row: 2 rows instead of 3, which makes the
-         * direct solver about twice as fast. */
-        double pjx = -(j + 1) * l;
-        dJointID d1 = dJointCreateDBall(s->world, 0);
-        dJointAttach(d1, s->body[j], s->body[j + 1]);
-        dJointSetDBallAnchor1(d1, pjx + 0.5 * l, 0, 0);
-        dJointSetDBallAnchor2(d1, pjx, 0, 0);
-        dJointID d2 = dJointCreateDBall(s->world, 0);
-        dJointAttach(d2, s->body[j], s->body[j + 1]);
-        dJointSetDBallAnchor1(d2, pjx, 0.5 * l, 0);
-        dJointSetDBallAnchor2(d2, pjx, 0, 0);
-        s->ball[2 * j] = d1;
-        s->ball[2 * j + 1] = d2;
-        dJointID am = dJointCreateAMotor(s->world, 0);
-        dJointAttach(am, s->body[j + 1], s->body[j]); /* rate = omega_{j+1} - omega_j */
-        dJointSetAMotorMode(am, dAMotorUser);
-        dJointSetAMotorNumAxes(am, 1);
-        dJointSetAMotorAxis(am, 0, 0, 0, 0, 1);
-        dJointSetAMotorParam(am, dParamFMax, dInfinity);
-        dJointSetAMotorParam(am, dParamVel, 0);
-        dJointSetAMotorParam(am, dParamCFM, 1.0 / (m->kj * dt + m->cj));
-        s->amotor[j] = am;
-    }
+    create_bodies(m, s);
+    create_joints(m, s);
 
     if (simx_create(m, s)) {
         sim_state_free(s);
         return wc_error(WC_ENOMEM, err, errlen, "sim", "state", "out of memory (contact geometry)");
     }
 
-    /* Pose in the commanded posture at t = 0. */
-    neuro_preferred(m->neuro, s->neuro, s->kappa);
-    double *phi = s->phi;
-    phi[0] = 0.0;
-    sim_joint_targets(m, s->kappa, s->theta_cmd);
-    for (int j = 0; j < n - 1; j++) phi[j + 1] = phi[j] + s->theta_cmd[j];
-    s->px[0] = 0;
-    s->py[0] = 0;
-    for (int i = 0; i < n; i++) {
-        s->px[i + 1] = s->px[i] - l * cos(phi[i]);
-        s->py[i + 1] = s->py[i] - l * sin(phi[i]);
-    }
-    double rot = d->heading0_rad - chain_heading(s->px, s->py, n + 1);
-    double cr = cos(rot), sr = sin(rot);
-    double cxs = 0, cys = 0;
-    for (int i = 0; i < n; i++) {
-        cxs += 0.5 * (s->px[i] + s->px[i + 1]);
-        cys += 0.5 * (s->py[i] + s->py[i + 1]);
-    }
-    cxs /= n;
-    cys /= n;
-    double x0 = d->x0_um / d->body.length_um, y0 = d->y0_um / d->body.length_um;
-    for (int i = 0; i < n; i++) {
-        double cx = 0.5 * (s->px[i] + s->px[i + 1]) - cxs, cy = 0.5 * (s->py[i] + s->py[i + 1]) - cys;
-        double p = phi[i] + rot;
-        dBodySetPosition(s->body[i], x0 + cr * cx - sr * cy, y0 + sr * cx + cr * cy, 0);
-        dQuaternion q = {cos(0.5 * p), 0, 0, sin(0.5 * p)};
-        dBodySetQuaternion(s->body[i], q);
-        dBodySetLinearVel(s->body[i], 0, 0, 0);
-        dBodySetAngularVel(s->body[i], 0, 0, 0);
-    }
+    pose_initial(m, s);
     s->steps = 0;
     s->t = 0;
     if (d->contact.enabled) { /* the contacts of the initial pose, for the first step */
