@@ -57,7 +57,7 @@ int cli_parse_size(void *field, const char *value, char *msg, size_t msglen) {
 }
 
 /* Say which option raises a limit the input ran into. */
-static void limit_hint(char *err, size_t errlen) {
+void cli_limit_hint(char *err, size_t errlen) {
     size_t n = strlen(err);
     const char *h = strstr(err, "frame limit") ? " (raise it with --max-frames N)"
                     : strstr(err, "memory limit") ? " (raise it with --max-memory SIZE)" : "";
@@ -76,7 +76,7 @@ int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *e
         d.limit_bytes = o->limit_bytes;
     }
     int rc = io_read(path, &d, rec, err, errlen);
-    if (rc == WC_ELIMIT) limit_hint(err, errlen);
+    if (rc == WC_ELIMIT) cli_limit_hint(err, errlen);
     if (rc != WC_OK) return rc;
     /* Readers are asked for one worm; make sure that is what we got. */
     if (o && o->worm) {
@@ -137,7 +137,7 @@ int cli_worm_track(const char *path, const io_worm *w, const cli_rft_opts *o, rf
     int rc = rft_preprocess(w->t, w->fps, w->x, w->y, w->nframes, w->npts, &pd, tr, rerr, sizeof rerr);
     if (rc != WC_OK) {
         snprintf(err, errlen, "%s: worm %s: %s", path, w->id, rerr[0] ? rerr : "preprocessing failed");
-        if (rc == WC_ELIMIT) limit_hint(err, errlen);
+        if (rc == WC_ELIMIT) cli_limit_hint(err, errlen);
         rft_track_free(tr);
         return -1;
     }

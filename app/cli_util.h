@@ -70,6 +70,8 @@ int cli_parse_size(void *field, const char *value, char *msg, size_t msglen);
 
 /* io_read with the options' worm / frame limit / basis and limits. Returns WC_OK or a WC_E*
  * status, err filled (a limit's message says which option raises it). */
+/* A limit's message (WC_ELIMIT) gets the option that raises it appended. */
+void cli_limit_hint(char *err, size_t errlen);
 int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen);
 /* Name of io_holds: "skeleton", "centroid", "perimeter". */
 const char *cli_holds_name(io_holds h);

@@ -64,3 +64,8 @@ if(WC_VALGRIND AND NOT WORMCRAWL_SANITIZE)
       SKIP_RETURN_CODE 77 LABELS memcheck TIMEOUT 1800)
   endforeach()
 endif()
+
+# Every installed header compiles on its own (C11 and C++17) and includes no private header.
+find_program(WC_CXX_FOR_HEADERS NAMES c++ g++)
+add_test(NAME test_headers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/headers/check.sh ${PROJECT_SOURCE_DIR}
+  ${CMAKE_C_COMPILER} ${WC_CXX_FOR_HEADERS} -- ${WC_PUBLIC_HEADERS})
