@@ -205,6 +205,8 @@ int cmd_fit(int argc, char **argv) {
     d.read.worm = fo.r.worm;
     d.read.max_frames = fo.r.max_frames;
     d.read.eigen_basis = fo.r.basis;
+    d.read.limit_frames = fo.r.limit_frames;
+    d.read.limit_bytes = fo.r.limit_bytes;
     d.max_gap_s = fo.r.max_gap_s;
     d.method = (rft_fit_method)fo.r.method;
     d.body_frame = fo.r.body_frame;
