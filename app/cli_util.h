@@ -30,6 +30,10 @@ typedef struct cli_rft_opts {
                              preprocessing grid (default IO_DEFAULT_LIMIT_FRAMES) */
     size_t limit_bytes;   /* --max-memory SIZE: bytes any one decoded data set may take
                              (0 = automatic, relative to the input's size) */
+    double fps;           /* --fps F (0 = the file's frame rate) */
+    double um_per_px;     /* --um-per-px P (0 = the file's pixel size) */
+    int min_frames;       /* --min-frames N (0 = every worm) */
+    int uncalibrated_ok;  /* read frames / pixels as they are (info) */
 } cli_rft_opts;
 
 /* Defaults: all frames, 1 s gap limit, Brent, body frame only for posture-only input. */
@@ -63,15 +67,30 @@ int cli_parse_size(void *field, const char *value, char *msg, size_t msglen);
              "skeletons, a MAT or HDF5 variable, the frame grid) would need more\n" \
              "than SIZE bytes (k, M, G suffixes); default auto: 64 MiB + 64x\n" \
              "the file's size (the grid: 64 MiB + 32x the skeletons read)"}
+/* The calibration overrides and the minimum track length (io_read_def's fps, um_per_px,
+ * min_frames): three rows. */
+#define CLI_ROWS_CALIB(OFF) \
+    {"--fps", NULL, "F", CLI_DOUBLE, (OFF) + offsetof(cli_rft_opts, fps), 0, 1e6, CLI_LO_OPEN, \
+     .expect = "a frame rate > 0 (1/s)", \
+     .help = "the recording's frame rate, 1/s: required for a file in frame numbers\n" \
+             "(uncalibrated Tierpsy: fps 1); else times are rescaled to it"}, \
+    {"--um-per-px", NULL, "P", CLI_DOUBLE, (OFF) + offsetof(cli_rft_opts, um_per_px), 0, 1e6, CLI_LO_OPEN, \
+     .expect = "a pixel size > 0 (um)", \
+     .help = "pixel size, um: required for a file in pixels (uncalibrated\n" \
+             "Tierpsy); replaces a Tierpsy file's microns_per_pixel"}, \
+    {"--min-frames", NULL, "N", CLI_INT, (OFF) + offsetof(cli_rft_opts, min_frames), 1, INT_MAX, \
+     .help = "leave out worms tracked for fewer than N frames (multi-worm files)"}
 #define CLI_ROW_BODY_FRAME(OFF, H) {"--body-frame", NULL, NULL, CLI_FLAG, (OFF) + offsetof(cli_rft_opts, body_frame), .help = H}
 #define CLI_ROW_LAB_FRAME(OFF, H) \
     {"--lab-frame", NULL, NULL, CLI_FLAG, (OFF) + offsetof(cli_rft_opts, body_frame), .flags = CLI_SET_ZERO, .help = H}
 /* ---- reading ------------------------------------------------------------------------- */
 
-/* io_read with the options' worm / frame limit / basis and limits. Returns WC_OK or a WC_E*
- * status, err filled (a limit's message says which option raises it). */
 /* A limit's message (WC_ELIMIT) gets the option that raises it appended. */
 void cli_limit_hint(char *err, size_t errlen);
+/* The io_read_def of the options: worm, frame limit, basis, calibration overrides, min frames. */
+io_read_def cli_read_def(const cli_rft_opts *o);
+/* io_read with the options' worm / frame limit / basis, calibration and limits. Returns WC_OK or
+ * a WC_E* status, err filled (a limit's message says which option raises it). */
 int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *err, size_t errlen);
 /* Name of io_holds: "skeleton", "centroid", "perimeter". */
 const char *cli_holds_name(io_holds h);

@@ -4,13 +4,10 @@
 #define _POSIX_C_SOURCE 200809L
 #include "batch/batch.h"
 
-#include <dirent.h>
-#include <glob.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "io/io.h"
 #include "plot/plot.h"
@@ -18,86 +15,12 @@
 
 /* ---- inputs ------------------------------------------------------------------------------------ */
 
-static int pl_add(batch_paths *l, const char *s) {
-    if (l->n == l->cap) {
-        int cap = l->cap ? 2 * l->cap : 64;
-        char **nv = realloc(l->v, sizeof(char *) * (size_t)cap);
-        if (!nv) return -1;
-        l->v = nv;
-        l->cap = cap;
-    }
-    if (!(l->v[l->n] = strdup(s))) return -1;
-    l->n++;
-    return 0;
-}
-
-void batch_paths_free(batch_paths *l) {
-    for (int i = 0; i < l->n; i++) free(l->v[i]);
-    free(l->v);
-    memset(l, 0, sizeof *l);
-}
-
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
-/* Add a directory's recordings (a reader's extension), recursively, in byte order of names. */
-static int add_dir(batch_paths *l, const char *dir, int depth) {
-    if (depth > 64) return 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    batch_paths names = {0};
-    struct dirent *e;
-    int rc = 0;
-    while ((e = readdir(d)))
-        if (e->d_name[0] != '.' && pl_add(&names, e->d_name)) rc = -1;
-    closedir(d);
-    qsort(names.v, (size_t)names.n, sizeof(char *), cmp_str);
-    for (int i = 0; i < names.n && rc == 0; i++) {
-        size_t len = strlen(dir) + strlen(names.v[i]) + 2;
-        char *p = malloc(len);
-        if (!p) {
-            rc = -1;
-            break;
-        }
-        snprintf(p, len, "%s%s%s", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", names.v[i]);
-        struct stat st;
-        if (stat(p, &st) == 0) {
-            if (S_ISDIR(st.st_mode)) rc = add_dir(l, p, depth + 1);
-            else if (S_ISREG(st.st_mode) && io_reader_for_extension(names.v[i])) rc = pl_add(l, p);
-        }
-        free(p);
-    }
-    batch_paths_free(&names);
-    return rc;
-}
-
-static int expand_input(batch_paths *l, const char *in) {
-    struct stat st;
-    if (stat(in, &st) == 0) {
-        if (S_ISDIR(st.st_mode)) return add_dir(l, in, 0);
-        return pl_add(l, in);
-    }
-    if (strpbrk(in, "*?[")) {
-        glob_t g;
-        memset(&g, 0, sizeof g);
-        int rc = glob(in, 0, NULL, &g);
-        if (rc == 0) {
-            int r = 0;
-            for (size_t i = 0; i < g.gl_pathc && r == 0; i++) {
-                if (stat(g.gl_pathv[i], &st) == 0 && S_ISDIR(st.st_mode)) r = add_dir(l, g.gl_pathv[i], 0);
-                else r = pl_add(l, g.gl_pathv[i]);
-            }
-            globfree(&g);
-            return r;
-        }
-        globfree(&g);
-    }
-    return pl_add(l, in); /* missing: becomes an error row */
-}
+void batch_paths_free(batch_paths *l) { io_path_list_free(l); }
 
 int batch_fit_inputs(const char *const *inputs, int n, batch_paths *out) {
     memset(out, 0, sizeof *out);
     for (int i = 0; i < n; i++)
-        if (expand_input(out, inputs[i]) != 0) {
+        if (io_list_recordings(inputs[i], out, NULL, 0) != WC_OK) {
             batch_paths_free(out);
             return WC_ENOMEM;
         }
@@ -111,6 +34,11 @@ uint64_t batch_fit_hash(const char *path, const predict_fit_def *d) {
     snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, d->read.worm ? d->read.worm : "",
              d->read.max_frames, d->read.eigen_basis ? d->read.eigen_basis : "", d->max_gap_s, (int)d->method,
              d->body_frame, d->robust);
+    if (d->read.fps > 0 || d->read.um_per_px > 0 || d->read.min_frames > 0) { /* calibration overrides */
+        size_t l = strlen(opts);
+        snprintf(opts + l, sizeof opts - l, "|fps %.17g|um/px %.17g|min %d", d->read.fps, d->read.um_per_px,
+                 d->read.min_frames);
+    }
     uint64_t h = batch_hash_str(BATCH_HASH_INIT, opts);
     if (d->distances) h = batch_hash_str(h, "|distances K=7,no slip");
     h = batch_hash_str(h, path);

@@ -33,6 +33,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "io/io.h"
 #include "io/h5_guard_priv.h"
+#include "io/hdf5_api_priv.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -10,10 +10,12 @@
 #include <stdio.h>
 #include <string.h>
 #include <strings.h>
-#include <zip.h>
+#include "io/zip_api_priv.h"
 
 int io_zip_guard(const char *path, size_t budget, char *err, size_t errlen) {
     int zerr = 0;
+    char lerr[256];
+    if (io_zip_load(lerr, sizeof lerr) != WC_OK) return WC_OK; /* no libzip: the reader says so */
     zip_t *za = zip_open(path, ZIP_RDONLY, &zerr);
     if (!za) return WC_OK; /* not readable as an archive: the reader says why */
     zip_int64_t ne = zip_get_num_entries(za, 0);
