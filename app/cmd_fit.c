@@ -33,9 +33,11 @@ static const cli_opt k_opts[] = {
     CLI_ROW_FIT_METHOD(F(r)),
     {"--estimator", NULL, "E", CLI_CHOICE, F(robust), .choices = "reference|robust",
      .help = "reference (default: K of the reference objective) or robust:\n"
-             "also fit K on skeletons smoothed along the body and in time\n"
-             "(Savitzky-Golay, 9 points x 9 frames, quadratic), which tracking\n"
-             "noise biases far less; written as K_robust, diverged_robust"},
+             "also the noise-robust estimate (the force balance of every\n"
+             "frame, an instrument from other frames, the tracking noise\n"
+             "estimated from the data; README): K_robust (empty where the data\n"
+             "do not determine K to 10 %), K_robust_lo, K_robust_hi (its 95 %\n"
+             "interval), diverged_robust"},
     CLI_ROW_MAX_GAP(F(r), "a gap without skeletons longer than S seconds splits a\n"
                           "recording into separately fitted segments (default 1)"),
     CLI_ROW_MAX_FRAMES(F(r)),
@@ -58,9 +60,11 @@ static const cli_opt k_opts[] = {
              "and the options), e.g. after a killed run"},
     {"--strain-table", NULL, "FILE", CLI_STR, F(stable), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "write the per-strain summary as CSV (strain, n, median_K, K_25,\n"
-             "K_75, percent_diverged, failed), as the paper's Table S1"},
+             "K_75, percent_diverged, failed, unbounded, median_K_lo, median_K_hi),\n"
+             "as the paper's Table S1 with the fits' intervals"},
     {"--plot", NULL, "FILE.png", CLI_STR, F(plot), .flags = CLI_NONEMPTY, .expect = "file name",
-     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars"},
+     .help = "Fig.-3A-style plot: strains ordered by median K, 25-75 % bars,\n"
+             "the median 95 % interval beside each"},
     {"--plot-distances", NULL, "F.png", CLI_STR, F(dplot), .flags = CLI_NONEMPTY, .expect = "file name",
      .help = "Fig.-2B-style plot: per recording, the distance travelled\n"
              "predicted at K = 7 and at no slip (K = 1e6) over that at the\n"
@@ -80,10 +84,14 @@ static const cli_cmd k_cmd = {
     "predict and sweep) are skipped, with a count on stderr) or a quoted glob pattern such as\n"
     "'data/*.wcon' (expanded in name order).\n"
     "TABLE.csv gets one row per recording and worm, in input order, with columns\n"
-    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error\n"
-    "(diverged: 1 when no slip fits best; error: empty, or why that file failed), plus\n"
-    "K_robust,diverged_robust with --estimator robust. A summary per strain (n, median K and\n"
-    "its 25-75 % range over the non-diverged fits, % diverged) is printed on stdout.\n",
+    "  file,worm,strain,frames,K,diverged,fit_error,obs_distance_um,pred_distance_um,error,\n"
+    "  K_lo,K_hi\n"
+    "(diverged: 1 when no slip fits best; error: empty, or why that file failed; K_lo, K_hi:\n"
+    "K's 95 % interval, K_hi = inf when it has no upper bound, \"K > K_lo\", empty when the\n"
+    "recording is too short for one), plus K_robust,diverged_robust,K_robust_lo,K_robust_hi\n"
+    "with --estimator robust. A summary per strain (n, median K and its 25-75 % range over\n"
+    "the non-diverged fits, % diverged, how many intervals have no upper bound, the median\n"
+    "interval) is printed on stdout.\n",
     k_opts, CLI_NOPTS(k_opts),
     "Progress is shown on stderr when it is a terminal. The table is written atomically.\n"
     "Exit status: 0 all fitted, 1 some file failed (its row says why; the table is still\n"

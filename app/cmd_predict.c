@@ -28,6 +28,9 @@ typedef struct predict_opts {
     int power_units; /* rft_power_units */
     int substeps;    /* 0 = auto */
     int scheme;      /* rft_time_scheme */
+    double window_s, window_step_s;
+    int window_robust;
+    const char *window_csv, *window_plot;
     const char *out;
     int json;
     const char *plot;
@@ -127,6 +130,20 @@ static const cli_opt k_opts[] = {
              "posture interpolated halfway through it, second order in time)\n"
              "or reference (modes2movement's frame-by-frame scheme, first\n"
              "order; with --substeps 1 the reference's numbers)"},
+    {"--window", NULL, "S", CLI_DOUBLE, P(window_s), 0, 1e6, .flags = CLI_LO_OPEN, .expect = "a window length > 0 s",
+     .help = "also fit K in sliding windows of S seconds (for recordings whose\n"
+             "behaviour changes): each window's K and its 95 % interval, into\n"
+             "--window-csv and/or --window-plot"},
+    {"--window-step", NULL, "S", CLI_DOUBLE, P(window_step_s), 0, 1e6, .flags = CLI_LO_OPEN,
+     .expect = "a step > 0 s", .help = "step between the windows' starts (default: half a window)"},
+    {"--window-robust", NULL, NULL, CLI_FLAG, P(window_robust),
+     .help = "fit the windows with the noise-robust estimator (its K is empty\n"
+             "where the data do not determine it to 10 %)"},
+    {"--window-csv", NULL, "FILE", CLI_STR, P(window_csv), .flags = CLI_NONEMPTY, .expect = "file name",
+     .help = "the windows as CSV: t0_s,t1_s,t_mid_s,frames,K,K_estimate,K_lo,K_hi,\n"
+             "diverged,resolved ('-' = stdout)"},
+    {"--window-plot", NULL, "FILE.png", CLI_STR, P(window_plot), .flags = CLI_NONEMPTY | CLI_NOT_DASH,
+     .expect = "file name", .help = "the windows' K and intervals against time"},
     CLI_ROW_BASIS(P(r), "eigenworm basis .mat for eigenworm input\n"
                         "(default: eigenWorms.mat beside FILE)"),
     CLI_ROWS_CALIB(P(r)),
@@ -140,7 +157,10 @@ static const cli_opt k_opts[] = {
              "frames, segments, fit_error, obs_distance_um, pred_distance_um,\n"
              "seconds, then file, worm, strain, format, fit_method, fit_evals,\n"
              "nonconverged, body_frame, posture_only, length_um, fps,\n"
-             "frames_filled, frames_dropped, heading_change_deg (the\n"
+             "frames_filled, frames_dropped, ratio_lo, ratio_hi, phi_lo, phi_hi\n"
+             "(the fitted parameter's 95 % interval; *_hi null and\n"
+             "*_hi_bounded false when it has no upper bound), interval,\n"
+             "undulation_period_s, interval_blocks, heading_change_deg (the\n"
              "integrated predicted rotation), substeps, time_scheme,\n"
              "substeps_converged, power_units, agar_pct"},
     {"--plot", NULL, "FILE.png", CLI_STR, P(plot), .flags = CLI_NONEMPTY | CLI_NOT_DASH, .expect = "file name",
@@ -182,6 +202,14 @@ static int parse_args(int argc, char **argv, predict_opts *o) {
     cli_args_free(&a);
     if (o->model == RFT_MODEL_LINEAR && power_opt)
         return cli_usage_error(CMD, "--agar, --power-units: apply to --model power only");
+    if ((o->window_csv || o->window_plot || o->window_robust || o->window_step_s > 0) && !(o->window_s > 0))
+        return cli_usage_error(CMD, "--window-csv, --window-plot, --window-step, --window-robust: need --window S");
+    if (o->window_s > 0 && !o->window_csv && !o->window_plot)
+        return cli_usage_error(CMD, "--window: give --window-csv FILE and/or --window-plot FILE.png");
+    if (o->window_s > 0 && o->model != RFT_MODEL_LINEAR)
+        return cli_usage_error(CMD, "--window: fits K of the linear model only");
+    if (o->window_csv && strcmp(o->window_csv, "-") == 0 && (o->json || (o->out && strcmp(o->out, "-") == 0)))
+        return cli_usage_error(CMD, "--window-csv: '-' (stdout) cannot be combined with --json or -o -");
     if (o->substeps > 1 && o->r.body_frame == 0)
         return cli_usage_error(CMD, "--substeps: lab-frame integration is frame by frame (use --body-frame)");
     if (o->json && o->out && strcmp(o->out, "-") == 0)
@@ -226,6 +254,20 @@ static void fmt_k(char *b, size_t n, double k) {
         snprintf(b, n, "%.3g", k);
     else
         snprintf(b, n, "%.4g", k);
+}
+
+/* "K > 244", "K 45.1-52.3", ... for a 95 % interval (NaN: none) */
+static void interval_text(char *b, size_t n, const char *name, double lo, double hi) {
+    if (isnan(lo) || isnan(hi))
+        snprintf(b, n, "no interval (the recording holds too few undulation periods)");
+    else if (isinf(hi) && !(lo > 0))
+        snprintf(b, n, "%s not determined (every value in the fitted range fits)", name);
+    else if (isinf(hi))
+        snprintf(b, n, "%s > %.4g (no upper bound)", name, lo);
+    else if (!(lo > 0))
+        snprintf(b, n, "%s < %.4g (no lower bound)", name, hi);
+    else
+        snprintf(b, n, "%s %.4g-%.4g", name, lo, hi);
 }
 
 /* The --json object. 0, or -1 when stdout cannot be written. */
@@ -285,6 +327,30 @@ static int print_json(const predict_opts *op, const predict_result *r) {
     cli_json_int(g, tr.nfilled);
     cli_json_key(g, "frames_dropped");
     cli_json_int(g, tr.ndropped);
+    {
+        const int lin = pred.model == RFT_MODEL_LINEAR;
+        const double lo[2] = {lin ? pred.ratio_lo : NAN, lin ? NAN : pred.phi_lo};
+        const double hi[2] = {lin ? pred.ratio_hi : NAN, lin ? NAN : pred.phi_hi};
+        const char *kl[2] = {"ratio_lo", "phi_lo"}, *kh[2] = {"ratio_hi", "phi_hi"};
+        const char *kb[2] = {"ratio_hi_bounded", "phi_hi_bounded"};
+        for (int j = 0; j < 2; j++) {
+            cli_json_key(g, kl[j]);
+            cli_json_num(g, lo[j]);
+            cli_json_key(g, kh[j]);
+            cli_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
+            cli_json_key(g, kb[j]);
+            if (isnan(hi[j])) cli_json_str(g, NULL);
+            else cli_json_bool(g, isfinite(hi[j]));
+        }
+        char it[160];
+        interval_text(it, sizeof it, lin ? "K" : "phi", lo[lin ? 0 : 1], hi[lin ? 0 : 1]);
+        cli_json_key(g, "interval");
+        cli_json_str(g, fitted ? it : NULL);
+        cli_json_key(g, "undulation_period_s");
+        cli_json_num(g, pred.period_s);
+        cli_json_key(g, "interval_blocks");
+        cli_json_int(g, pred.nblocks);
+    }
     cli_json_key(g, "heading_change_deg");
     cli_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
     cli_json_key(g, "substeps");
@@ -333,6 +399,14 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
     if (pred.model == RFT_MODEL_POWER && pred.nonconverged)
         printf("; Newton did not converge in %d frame%s", pred.nonconverged, pred.nonconverged == 1 ? "" : "s");
     printf("\n");
+    if (fitted) {
+        const int lin = pred.model == RFT_MODEL_LINEAR;
+        char it[160];
+        interval_text(it, sizeof it, lin ? "K" : "phi", lin ? pred.ratio_lo : pred.phi_lo,
+                      lin ? pred.ratio_hi : pred.phi_hi);
+        printf("95 %% interval: %s; %d blocks of %.2f s (undulation period %.2f s)\n", it, pred.nblocks,
+               pred.block_s, pred.period_s);
+    }
     if (!w->posture_only)
         printf("path length: observed %.1f um, predicted %.1f um (%.1f %%); %s integration\n",
                pred.obs_distance_um, pred.pred_distance_um,
@@ -342,6 +416,45 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
         printf("path length: predicted %.1f um; %s integration\n", pred.pred_distance_um,
                body_frame ? "body-frame" : "lab-frame");
     printf("computed in %.3f s%s%s\n", seconds, o.plot ? "; plot: " : "", o.plot ? o.plot : "");
+}
+
+/* --window: the windows' fits into --window-csv and --window-plot (atomic). 0, or -1 with err. */
+static int write_windows(const predict_opts *o, const predict_result *r, char *err, size_t errlen) {
+    rft_window_def wd = rft_window_default_def();
+    wd.window_s = o->window_s;
+    wd.step_s = o->window_step_s;
+    wd.robust = o->window_robust;
+    wd.fit.method = RFT_FIT_BRENT;
+    rft_window_row *wr = NULL;
+    int nw = 0, rc = 0;
+    if (predict_windows(r, o->file, &wd, &wr, &nw, err, errlen) != WC_OK) return -1;
+    io_atomic wa;
+    if (o->window_csv && strcmp(o->window_csv, "-") == 0) {
+        if (predict_windows_csv(wr, nw, stdout) != 0) {
+            snprintf(err, errlen, "stdout: write failed");
+            rc = -1;
+        }
+    } else if (o->window_csv) {
+        if (io_atomic_open(&wa, o->window_csv, err, errlen) != WC_OK) rc = -1;
+        else if (predict_windows_csv(wr, nw, wa.f) != 0) {
+            io_atomic_abort(&wa);
+            snprintf(err, errlen, "%s: write failed", o->window_csv);
+            rc = -1;
+        } else if (io_atomic_commit(&wa, err, errlen) != WC_OK) rc = -1;
+    }
+    if (rc == 0 && o->window_plot) {
+        char title[600], perr[256];
+        snprintf(title, sizeof title, "%s: K in %g s windows%s", cli_basename(o->file), o->window_s,
+                 o->window_robust ? " (robust estimator)" : "");
+        if (io_atomic_open(&wa, o->window_plot, err, errlen) != WC_OK) rc = -1;
+        else if (predict_windows_plot(wr, nw, title, wa.f, perr, sizeof perr) != 0) {
+            io_atomic_abort(&wa);
+            snprintf(err, errlen, "%s: %s", o->window_plot, perr);
+            rc = -1;
+        } else if (io_atomic_commit(&wa, err, errlen) != WC_OK) rc = -1;
+    }
+    free(wr);
+    return rc;
 }
 
 int cmd_predict(int argc, char **argv) {
@@ -367,6 +480,7 @@ int cmd_predict(int argc, char **argv) {
     io_atomic csv, png;
     int csv_open = 0, png_open = 0, status = CLI_EXIT_RUNTIME;
     if (prc != 0) goto fail;
+    if (o.window_s > 0 && write_windows(&o, &r, err, sizeof err) != 0) goto fail;
     if (o.plot) {
         if (io_atomic_open(&png, o.plot, err, sizeof err) != WC_OK) goto fail;
         png_open = 1;

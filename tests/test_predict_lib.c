@@ -61,7 +61,7 @@ static void t_read_and_track(void **state) {
 /* Postures moved by linear RFT at K = 20 (synth.h), written as CSV. */
 static const char *moved_csv(double K, int *nframes) {
     static char path[4096];
-    enum { NP = 49, NF = 120 };
+    enum { NP = 49, NF = 300 }; /* 10 undulation periods: enough blocks for the intervals */
     double *bx = malloc(sizeof(double) * NP * NF), *by = malloc(sizeof(double) * NP * NF);
     double *x = malloc(sizeof(double) * NP * NF), *y = malloc(sizeof(double) * NP * NF);
     synth_wave(0.8, 0.7, 1.0 / 30, NP, NF, bx, by);
@@ -119,7 +119,12 @@ static void t_fit_rows(void **state) {
     assert_string_equal(rows[0].err, "");
     assert_int_equal(rows[0].frames, nf);
     assert_true(fabs(rows[0].K - 50.0) < 1e-3 * 50.0);
+    /* finite, not to 10 %: these postures are moved by the reference's frame-by-frame scheme,
+     * whose half-frame lag the robust estimator (a continuous-time force balance) does not share
+     * (44.6 here at 30 frames per period; its accuracy is tested on continuous motion in
+     * test_robust) */
     assert_true(isfinite(rows[0].K_robust));
+    assert_true(rows[0].K_lo <= 50.0 && rows[0].K_hi >= 50.0 && rows[0].K_lo > 0);
     /* the table line has as many fields as the header */
     char *buf = NULL;
     size_t len = 0;
