@@ -215,6 +215,8 @@ static int top_value(fparse *P, sframe *fr, int vt) {
     switch (fr->key) {
     case TK_UNITS:
         if (vt != V_MAP) return PERR(P, WC_EFORMAT, "units: expected an object, found %s", vt_name(vt));
+        /* a second units object would silently replace the first (as a duplicate in data is) */
+        if (P->saw_units) return PERR(P, WC_EFORMAT, "duplicate top-level key \"units\"");
         P->saw_units = 1;
         return push_frame(P, K_UNITS, UK_N);
     case TK_META:
