@@ -29,31 +29,9 @@ cli_rft_opts cli_rft_opts_default(void) {
 }
 
 int cli_parse_size(void *field, const char *value, char *msg, size_t msglen) {
-    size_t *out = field;
-    if (strcmp(value, "auto") == 0) {
-        *out = 0;
-        return 0;
-    }
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(value, &end);
-    double mul = 1;
-    if (end && *end) {
-        switch (*end == 0 ? 0 : end[0]) {
-        case 'k': case 'K': mul = 1024.0; break;
-        case 'm': case 'M': mul = 1048576.0; break;
-        case 'g': case 'G': mul = 1073741824.0; break;
-        case 't': case 'T': mul = 1099511627776.0; break;
-        default: mul = 0;
-        }
-        if (mul && end[1] && !(end[1] == 'B' && !end[2]) && !(end[1] == 'i' && end[2] == 'B' && !end[3])) mul = 0;
-    }
-    if (end == value || errno || !mul || !(v * mul >= 1) || !(v * mul < 1.8e19)) {
-        snprintf(msg, msglen, "expected a size in bytes with an optional k/M/G/T suffix, or auto, got '%s'", value);
-        return -1;
-    }
-    *out = (size_t)(v * mul);
-    return 0;
+    if (wc_parse_size(value, field) == WC_OK) return 0;
+    snprintf(msg, msglen, "expected a size in bytes with an optional k/M/G/T suffix, or auto, got '%s'", value);
+    return -1;
 }
 
 /* Say which option raises a limit the input ran into. */

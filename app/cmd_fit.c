@@ -168,6 +168,7 @@ static void run_tasks(const fit_opts *fo, const predict_fit_def *d, const batch_
     int done = 0, nrun = 0, nresumed = 0;
 #pragma omp parallel for schedule(dynamic) num_threads(jobs) reduction(+ : nrun, nresumed)
     for (int j = 0; j < nmine; j++) {
+        if (wc_interrupted()) continue; /* interrupted: no new file starts */
         const char *path = files->v[mine[j]];
         uint64_t hash = jf || fo->resume ? batch_fit_hash(path, d) : 0;
         const char *t = fo->resume ? batch_journal_find(&jr, hash) : NULL;
@@ -241,11 +242,27 @@ int cmd_fit(int argc, char **argv) {
         fprintf(stderr, "wormcrawl fit: out of memory\n");
         goto done;
     }
+    char note[4400]; /* before fitting anything: every output can be written and none is an input */
+    const char *other[3] = {fo.stable, fo.plot, fo.dplot};
+    if (batch_check_outputs(fo.out, other, 3, (const char *const *)files.v, files.n, note, sizeof note) != WC_OK) {
+        fprintf(stderr, "wormcrawl fit: %s\n", note);
+        goto done;
+    }
     for (int i = 0; i < files.n; i++)
         if (batch_shard_has(&fo.shard, i)) mine[nmine++] = i;
+    wc_interrupt_install(); /* SIGINT / SIGTERM: the files being fitted finish and are journalled */
     run_tasks(&fo, &d, &files, mine, nmine, text);
+    if (wc_interrupted()) {
+        int ndone = 0;
+        for (int j = 0; j < nmine; j++) ndone += text[j] != NULL;
+        batch_interrupt_note(note, sizeof note, wc_interrupted(), ndone, nmine, "files", fo.out);
+        fprintf(stderr, "wormcrawl fit: %s\n", note);
+        status = 128 + wc_interrupted();
+        goto done;
+    }
     /* the table, in memory first (a few hundred bytes per recording) */
-    if (batch_fit_table(&d, text, mine, nmine, files.n, fo.shard.n > 0, &tab, &tablen) != WC_OK) {
+    uint64_t run = fo.shard.n > 0 ? batch_fit_run_id(&d, &files, &fo.shard) : 0; /* the shard columns */
+    if (batch_fit_table(&d, text, mine, nmine, files.n, run, &tab, &tablen) != WC_OK) {
         fprintf(stderr, "wormcrawl fit: out of memory\n");
         goto done;
     }

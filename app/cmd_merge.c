@@ -67,7 +67,10 @@ int cmd_merge(int argc, char **argv) {
     size_t len = 0;
     io_atomic a;
     int status = CLI_EXIT_RUNTIME;
-    if (batch_merge((const char *const *)args.pos + 1, args.npos - 1, &table, &len, err, sizeof err) != 0) {
+    const char *outs[3] = {out, mo.stable, mo.plot};
+    if (wc_txn_check(outs, 3, (const char *const *)args.pos + 1, args.npos - 1, err, sizeof err) != WC_OK) {
+        fprintf(stderr, "wormcrawl merge: %s\n", err); /* e.g. OUT.csv is one of the parts */
+    } else if (batch_merge((const char *const *)args.pos + 1, args.npos - 1, &table, &len, err, sizeof err) != 0) {
         fprintf(stderr, "wormcrawl merge: %s\n", err);
     } else if (io_atomic_open(&a, out, err, sizeof err) != WC_OK) {
         fprintf(stderr, "%s\n", err);

@@ -176,7 +176,8 @@ static const cli_cmd k_cmd = {
     "(Keaveny & Brown 2017) and compare it with the observed path. FILE: WCON (.wcon, .zip),\n"
     "Worm Tracker 2 features .mat, Tierpsy .hdf5, eigenworm .mat, .npy kymogram or CSV.\n",
     k_opts, CLI_NOPTS(k_opts),
-    "Without -o and --json a short summary is printed. Output files are written atomically.\n"
+    "Without -o and --json a short summary is printed. Output files are written atomically and\n"
+    "together (all or none); an output that is FILE itself (even through a link) is refused.\n"
     "Exit status: 0 ok, 1 unreadable input or failed prediction, 2 bad usage.\n",
     1, 1, "missing FILE argument", "unexpected argument '%s'"};
 
@@ -419,7 +420,8 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
 }
 
 /* --window: the windows' fits into --window-csv and --window-plot (atomic). 0, or -1 with err. */
-static int write_windows(const predict_opts *o, const predict_result *r, char *err, size_t errlen) {
+/* The windows' table and plot, added to the command's transaction (committed with the others). */
+static int write_windows(const predict_opts *o, const predict_result *r, wc_txn *txn, char *err, size_t errlen) {
     rft_window_def wd = rft_window_default_def();
     wd.window_s = o->window_s;
     wd.step_s = o->window_step_s;
@@ -428,30 +430,28 @@ static int write_windows(const predict_opts *o, const predict_result *r, char *e
     rft_window_row *wr = NULL;
     int nw = 0, rc = 0;
     if (predict_windows(r, o->file, &wd, &wr, &nw, err, errlen) != WC_OK) return -1;
-    io_atomic wa;
+    FILE *f = NULL;
     if (o->window_csv && strcmp(o->window_csv, "-") == 0) {
         if (predict_windows_csv(wr, nw, stdout) != 0) {
             snprintf(err, errlen, "stdout: write failed");
             rc = -1;
         }
     } else if (o->window_csv) {
-        if (io_atomic_open(&wa, o->window_csv, err, errlen) != WC_OK) rc = -1;
-        else if (predict_windows_csv(wr, nw, wa.f) != 0) {
-            io_atomic_abort(&wa);
+        if (wc_txn_file(txn, o->window_csv, &f, err, errlen) != WC_OK) rc = -1;
+        else if (predict_windows_csv(wr, nw, f) != 0) {
             snprintf(err, errlen, "%s: write failed", o->window_csv);
             rc = -1;
-        } else if (io_atomic_commit(&wa, err, errlen) != WC_OK) rc = -1;
+        }
     }
     if (rc == 0 && o->window_plot) {
         char title[600], perr[256];
         snprintf(title, sizeof title, "%s: K in %g s windows%s", cli_basename(o->file), o->window_s,
                  o->window_robust ? " (robust estimator)" : "");
-        if (io_atomic_open(&wa, o->window_plot, err, errlen) != WC_OK) rc = -1;
-        else if (predict_windows_plot(wr, nw, title, wa.f, perr, sizeof perr) != 0) {
-            io_atomic_abort(&wa);
+        if (wc_txn_file(txn, o->window_plot, &f, err, errlen) != WC_OK) rc = -1;
+        else if (predict_windows_plot(wr, nw, title, f, perr, sizeof perr) != 0) {
             snprintf(err, errlen, "%s: %s", o->window_plot, perr);
             rc = -1;
-        } else if (io_atomic_commit(&wa, err, errlen) != WC_OK) rc = -1;
+        }
     }
     free(wr);
     return rc;
@@ -477,34 +477,39 @@ int cmd_predict(int argc, char **argv) {
     if (r.posture_default && !o.json)
         fprintf(stderr, "wormcrawl predict: note: %s has postures only, so K cannot be fitted; "
                         "using K = %g (choose with --ratio)\n", o.file, d.posture_only_ratio);
-    io_atomic csv, png;
-    int csv_open = 0, png_open = 0, status = CLI_EXIT_RUNTIME;
+    /* one transaction: the plot and the table are renamed into place together, once both are
+     * written; neither may be the input (or the basis) itself, even through a link */
+    wc_txn *txn = NULL;
+    FILE *fcsv = NULL, *fpng = NULL;
+    int status = CLI_EXIT_RUNTIME;
     if (prc != 0) goto fail;
-    if (o.window_s > 0 && write_windows(&o, &r, err, sizeof err) != 0) goto fail;
+    if (o.plot || o.out || (o.window_csv && strcmp(o.window_csv, "-") != 0) || o.window_plot) {
+        if (!(txn = wc_txn_begin()) || wc_txn_input(txn, o.file) != WC_OK ||
+            (o.r.basis && wc_txn_input(txn, o.r.basis) != WC_OK)) {
+            snprintf(err, sizeof err, "wormcrawl predict: out of memory");
+            goto fail;
+        }
+    }
+    if (o.window_s > 0 && write_windows(&o, &r, txn, err, sizeof err) != 0) goto fail;
     if (o.plot) {
-        if (io_atomic_open(&png, o.plot, err, sizeof err) != WC_OK) goto fail;
-        png_open = 1;
+        if (wc_txn_file(txn, o.plot, &fpng, err, sizeof err) != WC_OK) goto fail;
         char perr[768];
-        if (predict_figure(&r, o.file, o.plot_size[0], o.plot_size[1], png.f, perr, sizeof perr) != 0) {
+        if (predict_figure(&r, o.file, o.plot_size[0], o.plot_size[1], fpng, perr, sizeof perr) != 0) {
             snprintf(err, sizeof err, "%s: %s", o.plot, perr);
             goto fail;
         }
     }
     if (o.out) {
-        if (io_atomic_open(&csv, o.out, err, sizeof err) != WC_OK) goto fail;
-        csv_open = 1;
-        if (predict_write_csv(&r.pred, csv.f) != 0) {
+        if (wc_txn_file(txn, o.out, &fcsv, err, sizeof err) != WC_OK) goto fail;
+        if (predict_write_csv(&r.pred, fcsv) != 0) {
             snprintf(err, sizeof err, "%s: write failed", o.out);
             goto fail;
         }
     }
-    if (csv_open) {
-        csv_open = 0;
-        if (io_atomic_commit(&csv, err, sizeof err) != WC_OK) goto fail;
-    }
-    if (png_open) {
-        png_open = 0;
-        if (io_atomic_commit(&png, err, sizeof err) != WC_OK) goto fail;
+    if (txn) {
+        wc_txn *t = txn;
+        txn = NULL;
+        if (wc_txn_commit(t, err, sizeof err) != WC_OK) goto fail;
     }
     if (o.json) {
         if (print_json(&o, &r) != 0) {
@@ -519,8 +524,7 @@ int cmd_predict(int argc, char **argv) {
 
 fail:
     fprintf(stderr, "%s\n", err[0] ? err : "wormcrawl predict: failed");
-    if (csv_open) io_atomic_abort(&csv);
-    if (png_open) io_atomic_abort(&png);
+    wc_txn_abort(txn);
 done:
     predict_result_free(&r);
     return status;

@@ -27,8 +27,10 @@ typedef struct render_opts {
 
 static int opt_msaa(void *field, const char *v, char *msg, size_t n) {
     int x;
-    if (cli_parse_int(v, 0, 8, &x) != 0 || (x & (x - 1))) {
-        snprintf(msg, n, "expected 0, 2, 4 or 8, got '%s'", v);
+    /* 0, 2, 4: what every OSMesa build offers (Mesa's software rasteriser stops at 4 samples:
+     * 8 passed here once, then failed after the input was read) */
+    if (cli_parse_int(v, 0, 4, &x) != 0 || x == 1 || x == 3) {
+        snprintf(msg, n, "expected 0, 2 or 4, got '%s'", v);
         return -1;
     }
     *(int *)field = x;
@@ -155,6 +157,7 @@ int cmd_render(int argc, char **argv) {
              (!o.compare || movie_source_load(o.compare, &ld, &cmp, err, sizeof err) == 0) &&
              (!o.path_csv || movie_paths_load(o.path_csv, &src, &paths, err, sizeof err) == 0);
     progress pr = {cli_now(), 0};
+    wc_interrupt_install(); /* SIGINT / SIGTERM: stop after the frame in hand, temporaries removed */
     int tty = !o.quiet && isatty(STDERR_FILENO);
     movie_stats st;
     if (ok) ok = movie_render(&d, &src, o.compare ? &cmp : NULL, o.path_csv ? &paths : NULL, o.output,
@@ -170,5 +173,6 @@ int cmd_render(int argc, char **argv) {
     movie_source_free(&src);
     movie_source_free(&cmp);
     movie_paths_free(&paths);
+    if (!ok && wc_interrupted()) return 128 + wc_interrupted(); /* as the shell reports a signal */
     return ok ? CLI_EXIT_OK : CLI_EXIT_RUNTIME;
 }

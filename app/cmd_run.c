@@ -67,7 +67,10 @@ static const cli_cmd k_cmd = {
     "                max_overlap_um / max_overlap_fraction (how far the written body passes\n"
     "                through itself, um / of its diameter; 0 = never), contact_steps, and more\n"
     "A run stopped by the health check (NaN, runaway energy, shape error) writes nothing.\n",
-    k_opts, CLI_NOPTS(k_opts), "Exit status: 0 ok, 1 bad scene or failed run, 2 bad usage.\n",
+    k_opts, CLI_NOPTS(k_opts),
+    "The three files are written together or not at all; none may be the scene or its replay.\n"
+    "Exit status: 0 ok, 1 bad scene or failed run, 2 bad usage (a bad --set, --ratio or\n"
+    "--seconds value included).\n",
     1, 1, "no scene file given", "more than one scene given ('%s')"};
 
 static int make_dir(const char *dir) {
@@ -323,7 +326,7 @@ int cmd_run(int argc, char **argv) {
         if (!strcmp(name, "--ratio")) snprintf(a, sizeof a, "drag.ratio=%s", v);
         else if (!strcmp(name, "--seconds")) snprintf(a, sizeof a, "run.duration_s=%s", v);
         else snprintf(a, sizeof a, "%s", v);
-        if (apply_set(&sc, a)) return CLI_EXIT_RUNTIME;
+        if (apply_set(&sc, a)) return CLI_EXIT_USAGE; /* a bad option value is bad usage (as in sweep) */
     }
     if (dump) {
         printf("; effective scene %s (dt = %.17g s)\n", sc.name, scene_dt(&sc));
@@ -350,45 +353,35 @@ int cmd_run(int argc, char **argv) {
         status = CLI_EXIT_RUNTIME;
     }
     char *settings = json_settings(&sc);
-    io_atomic aw, ap, as;
-    int nopen = 0;
     char p_wcon[4200], p_path[4200], p_sum[4200];
     snprintf(p_wcon, sizeof p_wcon, "%s/worm.wcon", outdir);
     snprintf(p_path, sizeof p_path, "%s/path.csv", outdir);
     snprintf(p_sum, sizeof p_sum, "%s/summary.json", outdir);
+    /* one transaction: the three files are renamed into place together, only once all three
+     * are written, and none of them may be the scene or the recording it replays */
+    wc_txn *txn = status == CLI_EXIT_OK ? wc_txn_begin() : NULL;
+    FILE *fw = NULL, *fp = NULL, *fs = NULL;
     if (status == CLI_EXIT_OK) {
-        if (io_atomic_open(&aw, p_wcon, err, sizeof err) == WC_OK) nopen = 1;
-        if (nopen == 1 && io_atomic_open(&ap, p_path, err, sizeof err) == WC_OK) nopen = 2;
-        if (nopen == 2 && io_atomic_open(&as, p_sum, err, sizeof err) == WC_OK) nopen = 3;
-        if (nopen < 3) {
+        int rc = txn ? WC_OK : wc_fail(WC_ENOMEM, err, sizeof err, "%s: out of memory", outdir);
+        if (rc == WC_OK) rc = wc_txn_input(txn, scene_path);
+        char rp[2 * SCENE_PATH_MAX + 2];
+        if (rc == WC_OK && scene_replay_path(&sc, rp, sizeof rp)) rc = wc_txn_input(txn, rp);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_wcon, &fw, err, sizeof err);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_path, &fp, err, sizeof err);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_sum, &fs, err, sizeof err);
+        if (rc == WC_OK && write_wcon(fw, &sc, model, &rec, settings, err, sizeof err)) rc = WC_EWRITE;
+        if (rc == WC_OK) {
+            write_path(fp, &rec);
+            write_summary(fs, &sc, model, state, &rec, &kin, wall, settings);
+            rc = wc_txn_commit(txn, err, sizeof err); /* checks every write, then renames all */
+            txn = NULL;
+        }
+        if (rc != WC_OK) {
             fprintf(stderr, "wormcrawl run: %s\n", err);
             status = CLI_EXIT_RUNTIME;
         }
     }
-    if (status == CLI_EXIT_OK) {
-        if (write_wcon(aw.f, &sc, model, &rec, settings, err, sizeof err)) {
-            fprintf(stderr, "wormcrawl run: %s: %s\n", p_wcon, err);
-            status = CLI_EXIT_RUNTIME;
-        } else {
-            write_path(ap.f, &rec);
-            write_summary(as.f, &sc, model, state, &rec, &kin, wall, settings);
-        }
-    }
-    if (status == CLI_EXIT_OK) {
-        /* commit only when all three were written; a failed commit aborts the rest */
-        io_atomic *all[3] = {&aw, &ap, &as};
-        for (int i = 0; i < 3; i++) {
-            if (status == CLI_EXIT_OK && io_atomic_commit(all[i], err, sizeof err)) {
-                fprintf(stderr, "wormcrawl run: %s\n", err);
-                status = CLI_EXIT_RUNTIME;
-            }
-            if (status != CLI_EXIT_OK) io_atomic_abort(all[i]); /* no-op once committed */
-        }
-    } else {
-        if (nopen >= 1) io_atomic_abort(&aw);
-        if (nopen >= 2) io_atomic_abort(&ap);
-        if (nopen >= 3) io_atomic_abort(&as);
-    }
+    wc_txn_abort(txn);
     if (status == CLI_EXIT_OK && movie && write_movie(&sc, &res, movie, ro.movie_size) != 0) status = CLI_EXIT_RUNTIME;
     if (status == CLI_EXIT_OK && !quiet) {
         printf("%s: %.3g s simulated in %.3g s (%.0fx real time, %ld steps); speed %.4g um/s, "

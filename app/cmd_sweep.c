@@ -143,7 +143,8 @@ static void tasks_free(tasks *t) {
     free(t->failed);
 }
 
-static int tasks_init(tasks *t, const scene *base, const scene_grid *g, long ntasks, const batch_shard *shard) {
+static int tasks_init(tasks *t, const scene *base, const scene_grid *g, long ntasks, const batch_shard *shard,
+                      int timing) {
     memset(t, 0, sizeof *t);
     t->ntasks = ntasks;
     t->id = malloc(sizeof(long) * (size_t)ntasks);
@@ -164,7 +165,7 @@ static int tasks_init(tasks *t, const scene *base, const scene_grid *g, long nta
             free(sc);
             return -1;
         }
-        t->hash[j] = batch_sweep_hash(sc);
+        t->hash[j] = batch_sweep_hash(sc, timing);
     }
     free(sc);
     return 0;
@@ -177,7 +178,7 @@ static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs,
     if (jobs > t->n) jobs = t->n > 0 ? t->n : 1;
 #pragma omp parallel for schedule(dynamic) num_threads(jobs) reduction(+ : nrun)
     for (int j = 0; j < t->n; j++) {
-        if (t->text[j]) continue;
+        if (t->text[j] || wc_interrupted()) continue; /* interrupted: no new task starts */
         scene sc;
         char terr[512];
         if (scene_grid_task(base, g, t->id[j], &sc, terr, sizeof terr)) continue;
@@ -192,7 +193,7 @@ static int run_tasks(tasks *t, const scene *base, const scene_grid *g, int jobs,
 }
 
 /* The table, atomically; 0 all rows fine, 1 some failed, -1 not written (printed). */
-static int write_table(const char *out, const scene_grid *g, const tasks *t, int sharded) {
+static int write_table(const char *out, const scene_grid *g, const tasks *t, uint64_t run) {
     char err[1024];
     io_atomic a;
     if (io_atomic_open(&a, out, err, sizeof err) != WC_OK) {
@@ -200,9 +201,9 @@ static int write_table(const char *out, const scene_grid *g, const tasks *t, int
         return -1;
     }
     int anyfail = 0;
-    batch_sweep_header(a.f, g, sharded);
+    batch_sweep_header(a.f, g, run != 0);
     for (int j = 0; j < t->n; j++) {
-        batch_sweep_row(a.f, g, t->id[j], t->ntasks, sharded, t->text[j]);
+        batch_sweep_row(a.f, g, t->id[j], t->ntasks, run, t->text[j]);
         if (!t->text[j] || t->failed[j]) anyfail = 1;
     }
     if (ferror(a.f)) {
@@ -245,10 +246,17 @@ int cmd_sweep(int argc, char **argv) {
         return rc;
     }
     int status = CLI_EXIT_RUNTIME;
+    char rp[2 * SCENE_PATH_MAX + 2]; /* before any task: the outputs can be written, none is an input */
+    const char *ins[2] = {scene_path, scene_replay_path(&base, rp, sizeof rp)};
+    if (batch_check_outputs(out, &so.plot, 1, ins, ins[1] ? 2 : 1, note, sizeof note) != WC_OK) {
+        fprintf(stderr, "wormcrawl sweep: %s\n", note);
+        scene_grid_free(&g);
+        return CLI_EXIT_RUNTIME;
+    }
     tasks t;
     batch_journal jr;
     FILE *jf = NULL;
-    if (tasks_init(&t, &base, &g, ntasks, &so.shard) != 0) goto done;
+    if (tasks_init(&t, &base, &g, ntasks, &so.shard, so.timing) != 0) goto done;
     if (batch_journal_begin(out, so.resume, &jr, &jf, note, sizeof note) != 0) {
         fprintf(stderr, "wormcrawl sweep: %s\n", note);
         goto done;
@@ -263,13 +271,20 @@ int cmd_sweep(int argc, char **argv) {
         batch_sweep_measures(txt, mv, &t.failed[j]);
         nresumed++;
     }
+    wc_interrupt_install(); /* SIGINT / SIGTERM: the tasks running finish and are journalled */
     int nrun = run_tasks(&t, &base, &g, so.jobs, so.timing, jf);
     if (jf) fclose(jf);
     batch_journal_free(&jr);
+    if (wc_interrupted()) {
+        batch_interrupt_note(note, sizeof note, wc_interrupted(), nrun + nresumed, t.n, "tasks", out);
+        fprintf(stderr, "wormcrawl sweep: %s\n", note);
+        status = 128 + wc_interrupted();
+        goto done;
+    }
     if (so.verbose)
         fprintf(stderr, "wormcrawl sweep: %ld tasks, %d in this shard: %d run, %d resumed from %s.done\n", ntasks, t.n,
                 nrun, nresumed, out);
-    int tab = write_table(out, &g, &t, so.shard.n > 0);
+    int tab = write_table(out, &g, &t, so.shard.n > 0 ? batch_sweep_run_id(&base, &g, so.timing, &so.shard) : 0);
     if (tab < 0) goto done;
     status = tab ? CLI_EXIT_RUNTIME : CLI_EXIT_OK;
     for (int j = 0; tab && j < t.n; j++)

@@ -1,5 +1,6 @@
 /* main.c — `wormcrawl` command-line entry point: dispatches to the subcommands. */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 #ifdef __GLIBC__
@@ -55,6 +56,19 @@ static void heap_huge_pages(void) {
 #endif
 }
 
+/* A command's status once its output is out: stdout that cannot be written (a full disk,
+ * > /dev/full, a closed pipe) fails a command that had succeeded, with one line saying so. */
+static int finish(const char *name, int rc) {
+    errno = 0;
+    int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (bad && rc == 0) {
+        fprintf(stderr, "wormcrawl%s%s: stdout: write failed: %s\n", name ? " " : "", name ? name : "",
+                errno ? strerror(errno) : "I/O error");
+        return 1;
+    }
+    return rc;
+}
+
 int main(int argc, char **argv) {
 #ifdef __GLIBC__
     /* Keep freed memory for reuse instead of returning every large block to the kernel: on
@@ -69,16 +83,16 @@ int main(int argc, char **argv) {
     }
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
         usage(stdout);
-        return 0;
+        return finish(NULL, 0);
     }
     if (strcmp(argv[1], "--version") == 0 || strcmp(argv[1], "-V") == 0) {
         printf("wormcrawl %s\n", WORMCRAWL_VERSION);
-        return 0;
+        return finish(NULL, 0);
     }
     for (const wc_command *c = k_commands; c->name; c++)
         if (strcmp(argv[1], c->name) == 0) {
             heap_huge_pages();
-            return c->fn(argc - 1, argv + 1);
+            return finish(c->name, c->fn(argc - 1, argv + 1));
         }
     fprintf(stderr, "wormcrawl: unknown command '%s' (try 'wormcrawl --help')\n", argv[1]);
     return 2;

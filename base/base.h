@@ -67,8 +67,9 @@ typedef enum wc_status {
     WC_EODE = -10,      /* the physics engine (ODE) failed */
     WC_EGL = -11,       /* OSMesa / OpenGL failed */
     WC_EEXEC = -12,     /* a child process (ffmpeg) could not be started or failed */
-    WC_ELIMIT = -13     /* the input would need more frames or memory than the caller's limits allow
+    WC_ELIMIT = -13,    /* the input would need more frames or memory than the caller's limits allow
                            (io_read_def / rft_preproc_def limit_frames, limit_bytes) */
+    WC_EINTR = -14      /* stopped by SIGINT / SIGTERM (wc_interrupt_install); nothing written */
 } wc_status;
 
 /* "WC_EFORMAT", ... ("WC_E?" for an unknown code). */
@@ -133,6 +134,16 @@ void wc_buf_free(wc_buf *b);
  * "path: read error") or WC_ENOMEM. */
 int wc_read_file(const char *path, wc_buf *b, char *err, size_t errlen);
 
+/* ---- interrupts --------------------------------------------------------------------------- */
+
+/* SIGINT and SIGTERM as a request to stop: after wc_interrupt_install (process-wide, for
+ * programs: the library never installs it itself) the first signal only sets what
+ * wc_interrupted returns (the signal number, 0 before any), so a long loop can stop at a safe
+ * point and abort its transaction (movie_render returns WC_EINTR after removing its
+ * temporaries); a second signal terminates the process at once. */
+void wc_interrupt_install(void);
+int wc_interrupted(void);
+
 /* ---- atomic output: a transaction of files and directories --------------------------------- */
 
 typedef struct wc_txn wc_txn; /* opaque */
@@ -155,6 +166,11 @@ int wc_txn_dir(wc_txn *t, const char *path, const char **tmp, char *err, size_t 
  * they were added. Frees t whatever happens; on failure every temporary is removed. Errors:
  * WC_EWRITE "path: write failed", "path: cannot rename into place: why". */
 int wc_txn_commit(wc_txn *t, char *err, size_t errlen);
+/* Before any work: each output (NULL and "-" skipped) can be created (a temporary is made beside
+ * it and removed; an existing device or FIFO is not opened) and none is one of the inputs
+ * (device + inode, links followed). WC_OK, or WC_EARG "OUT: is an input of this command ..." /
+ * WC_EWRITE "OUT: cannot create: why" in err. */
+int wc_txn_check(const char *const *outs, int nout, const char *const *ins, int nin, char *err, size_t errlen);
 /* Close and remove every temporary, free t (NULL is fine). */
 void wc_txn_abort(wc_txn *t);
 /* The permission bits a new file gets under this process's umask: 0666 & ~umask (read once). */
@@ -255,6 +271,9 @@ int wc_mkdirs(const char *path);
  * not above x (WC_NICE_FLOOR). 0 for x <= 0 or NaN. */
 enum { WC_NICE_NEAREST = 0, WC_NICE_FLOOR = 1, WC_NICE_QUARTER = 2 };
 double wc_nice(double x, unsigned flags);
+/* A byte count: a number with an optional k/M/G/T suffix (powers of 1024; "B" / "iB" may follow),
+ * or "auto" (0). WC_OK, or WC_EARG for anything else (nothing under 1 byte, no NaN). */
+int wc_parse_size(const char *value, size_t *out);
 
 #ifdef __cplusplus
 }

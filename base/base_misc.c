@@ -1,4 +1,4 @@
-/* base_misc.c — the monotonic clock, path helpers, nice numbers and the one number format. */
+/* base_misc.c — the monotonic clock, path helpers, nice numbers, the one number format and sizes. */
 #define _POSIX_C_SOURCE 200809L
 #include "base/base.h"
 
@@ -101,4 +101,30 @@ int wc_fmt_num(char *buf, double v) {
     for (char *p = buf; *p; p++)
         if (*p == ',') *p = '.'; /* a non-C LC_NUMERIC must not leak into files */
     return k;
+}
+
+/* ---- sizes ----------------------------------------------------------------------------------- */
+
+int wc_parse_size(const char *value, size_t *out) {
+    if (strcmp(value, "auto") == 0) {
+        *out = 0;
+        return WC_OK;
+    }
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(value, &end);
+    double mul = 1;
+    if (end && *end) {
+        switch (end[0]) {
+        case 'k': case 'K': mul = 1024.0; break;
+        case 'm': case 'M': mul = 1048576.0; break;
+        case 'g': case 'G': mul = 1073741824.0; break;
+        case 't': case 'T': mul = 1099511627776.0; break;
+        default: mul = 0;
+        }
+        if (mul && end[1] && !(end[1] == 'B' && !end[2]) && !(end[1] == 'i' && end[2] == 'B' && !end[3])) mul = 0;
+    }
+    if (end == value || errno || !mul || !(v * mul >= 1) || !(v * mul < 1.8e19)) return WC_EARG;
+    *out = (size_t)(v * mul);
+    return WC_OK;
 }

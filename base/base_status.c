@@ -27,6 +27,7 @@ static const struct {
     {WC_EGL, "WC_EGL", "OpenGL failed"},
     {WC_EEXEC, "WC_EEXEC", "child process failed"},
     {WC_ELIMIT, "WC_ELIMIT", "over a resource limit"},
+    {WC_EINTR, "WC_EINTR", "interrupted"},
 };
 
 const char *wc_status_name(int code) {

@@ -7,8 +7,8 @@
  * created. Where issue 13's hardening goes:
  *   - removing temporaries on SIGINT/SIGTERM: every temporary is created in tmp_create and
  *     removed in tmp_remove; a process-wide list kept there is what a signal handler walks;
- *   - "all or none" when a rename fails half-way: rename_all is the one place (keep the old
- *     targets under a backup name first, put them back on failure);
+ *   - "all or none" when a rename fails half-way: rename_all keeps the old targets under a
+ *     second name (hard links) first and puts them back on failure;
  *   - outputs written through (devices, FIFOs: WC_OUT_DIRECT), symbolic links followed to their
  *     target and outputs that are an input (device + inode) are handled in resolve_target.
  */
@@ -274,17 +274,60 @@ static int close_all(wc_txn *t, char *err, size_t errlen) {
     return rc;
 }
 
-/* Phase 2: every temporary to its final name, in the order added. */
+/* Phase 2: every temporary to its final name, in the order added, all or none: an existing
+ * regular target is first kept under a second name (a hard link, "TMP.old"); when a rename fails
+ * half-way, the targets already replaced get their old bytes back (or are removed when they were
+ * new), so the outputs stay the old set; after the last rename the kept names are removed. */
 static int rename_all(wc_txn *t, char *err, size_t errlen) {
-    for (int i = 0; i < t->n; i++) {
+    char **old = calloc((size_t)(t->n > 0 ? t->n : 1), sizeof *old);
+    int *fresh = calloc((size_t)(t->n > 0 ? t->n : 1), sizeof *fresh);
+    if (!old || !fresh) {
+        free(old);
+        free(fresh);
+        return wc_error(WC_ENOMEM, err, errlen, "txn", NULL, "out of memory");
+    }
+    int rc = WC_OK, i;
+    for (i = 0; i < t->n && rc == WC_OK; i++) {
         out_entry *e = &t->out[i];
         if (!e->tmp) continue;
-        if (rename(e->tmp, e->path) != 0)
-            return wc_error(WC_EWRITE, err, errlen, e->path, NULL, "cannot rename into place: %s", strerror(errno));
+        struct stat st;
+        int exists = lstat(e->path, &st) == 0;
+        if (exists && S_ISREG(st.st_mode)) {
+            size_t n = strlen(e->tmp);
+            if ((old[i] = malloc(n + 5)) != NULL) {
+                memcpy(old[i], e->tmp, n);
+                memcpy(old[i] + n, ".old", 5);
+                if (link(e->path, old[i]) != 0) { /* no hard links here: no way back for this one */
+                    free(old[i]);
+                    old[i] = NULL;
+                }
+            }
+        } else {
+            fresh[i] = !exists; /* an empty directory replaced stays replaced on failure */
+        }
+        if (rename(e->tmp, e->path) != 0) {
+            rc = wc_error(WC_EWRITE, err, errlen, e->path, NULL, "cannot rename into place: %s", strerror(errno));
+            if (old[i]) unlink(old[i]);
+            free(old[i]);
+            old[i] = NULL;
+            break;
+        }
         free(e->tmp);
         e->tmp = NULL;
     }
-    return WC_OK;
+    for (int k = 0; k < t->n; k++) {
+        if (rc != WC_OK && k < i && !t->out[k].tmp) { /* already in place: put the old one back */
+            if (old[k]) rename(old[k], t->out[k].path);
+            else if (fresh[k] && t->out[k].kind != WC_OUT_DIR) unlink(t->out[k].path);
+            else if (fresh[k]) remove_tree(t->out[k].path);
+        } else if (old[k]) {
+            unlink(old[k]);
+        }
+        free(old[k]);
+    }
+    free(old);
+    free(fresh);
+    return rc;
 }
 
 int wc_txn_commit(wc_txn *t, char *err, size_t errlen) {
@@ -292,5 +335,31 @@ int wc_txn_commit(wc_txn *t, char *err, size_t errlen) {
     int rc = close_all(t, err, errlen);
     if (rc == WC_OK) rc = rename_all(t, err, errlen);
     free_txn(t); /* removes whatever temporary is left */
+    return rc;
+}
+
+int wc_txn_check(const char *const *outs, int nout, const char *const *ins, int nin, char *err, size_t errlen) {
+    wc_txn *t = wc_txn_begin();
+    if (!t) return wc_fail(WC_ENOMEM, err, errlen, "out of memory");
+    int rc = WC_OK;
+    for (int i = 0; i < nin && rc == WC_OK; i++) rc = wc_txn_input(t, ins[i]);
+    for (int i = 0; i < nout && rc == WC_OK; i++) {
+        const char *o = outs[i];
+        if (!o || strcmp(o, "-") == 0) continue;
+        struct stat st;
+        FILE *f;
+        if (stat(o, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+            /* a device or FIFO is written through: only make sure it is not an input (opening
+             * a FIFO here would wait for its reader) */
+            for (int k = 0; k < nin && rc == WC_OK; k++) {
+                struct stat si;
+                if (stat(ins[k], &si) == 0 && si.st_dev == st.st_dev && si.st_ino == st.st_ino)
+                    rc = wc_error(WC_EARG, err, errlen, o, NULL, "is an input of this command (refusing to overwrite it)");
+            }
+            continue;
+        }
+        rc = wc_txn_file(t, o, &f, err, errlen); /* an empty temporary beside it, removed below */
+    }
+    wc_txn_abort(t);
     return rc;
 }

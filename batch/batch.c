@@ -1,6 +1,7 @@
 /* batch.c — shards, content hashes, the resume journal and CSV records (batch.h). */
 #define _POSIX_C_SOURCE 200809L
 #include "batch/batch.h"
+#include "base/base.h"
 
 #include <errno.h>
 #include <math.h>
@@ -110,6 +111,15 @@ int batch_hash_file(const char *path, uint64_t *h) {
     return 0;
 }
 
+/* ---- shard rows -------------------------------------------------------------------------------- */
+
+void batch_shard_row(FILE *f, long task, long ntasks, uint64_t run, const char *row, size_t len) {
+    uint64_t s = batch_hash(BATCH_HASH_INIT, row, len);
+    fprintf(f, "%ld/%ld,%016llx.%08x,", task, ntasks, (unsigned long long)run, (unsigned)(s ^ (s >> 32)));
+    fwrite(row, 1, len, f);
+    fputc('\n', f);
+}
+
 /* ---- journal --------------------------------------------------------------------------------- */
 
 static int journal_add(batch_journal *j, uint64_t h, char *text) {
@@ -135,10 +145,12 @@ int batch_journal_load(const char *path, batch_journal *j) {
     if (!f) return 0;
     char line[128];
     while (fgets(line, sizeof line, f)) {
-        unsigned long long h;
+        unsigned long long h, sum = 0;
         size_t len;
         char nl;
-        if (sscanf(line, "%16llx %zu%c", &h, &len, &nl) != 3 || nl != '\n' || len > (1u << 26)) break;
+        int k = sscanf(line, "%16llx %zu %16llx%c", &h, &len, &sum, &nl);
+        if (k != 4 && sscanf(line, "%16llx %zu%c", &h, &len, &nl) == 3) k = 2; /* no checksum: not reused */
+        if ((k != 4 && k != 2) || nl != '\n' || len > (1u << 26)) break;
         char *text = malloc(len + 1);
         if (!text) {
             fclose(f);
@@ -149,6 +161,10 @@ int batch_journal_load(const char *path, batch_journal *j) {
             break;
         }
         text[len] = 0;
+        if (k != 4 || batch_hash(BATCH_HASH_INIT, text, len) != (uint64_t)sum) {
+            free(text); /* damaged (a flipped digit) or unchecked: the task runs again */
+            continue;
+        }
         if (journal_add(j, (uint64_t)h, text) != 0) {
             free(text);
             fclose(f);
@@ -167,7 +183,8 @@ const char *batch_journal_find(const batch_journal *j, uint64_t hash) {
 
 int batch_journal_append(FILE *f, uint64_t hash, const char *text) {
     size_t len = strlen(text);
-    fprintf(f, "%016llx %zu\n", (unsigned long long)hash, len);
+    fprintf(f, "%016llx %zu %016llx\n", (unsigned long long)hash, len,
+            (unsigned long long)batch_hash(BATCH_HASH_INIT, text, len));
     fwrite(text, 1, len, f);
     fputc('\n', f);
     return fflush(f) == 0 && !ferror(f) ? 0 : -1;
@@ -178,6 +195,22 @@ void batch_journal_free(batch_journal *j) {
     free(j->hash);
     free(j->text);
     memset(j, 0, sizeof *j);
+}
+
+int batch_check_outputs(const char *table, const char *const *other, int nother, const char *const *ins, int nin,
+                        char *err, size_t errlen) {
+    char jpath[4200];
+    snprintf(jpath, sizeof jpath, "%s.done", table);
+    const char *outs[8] = {table, strcmp(table, "-") ? jpath : NULL};
+    int n = 2;
+    for (int i = 0; i < nother && n < 8; i++) outs[n++] = other[i];
+    return wc_txn_check(outs, n, ins, nin, err, errlen);
+}
+
+void batch_interrupt_note(char *buf, size_t n, int sig, int ndone, int ntasks, const char *what, const char *table) {
+    int journal = strcmp(table, "-") != 0;
+    snprintf(buf, n, "interrupted by signal %d: %d of %d %s done%s%s%s; no table written", sig, ndone, ntasks, what,
+             journal ? " and journalled in " : "", journal ? table : "", journal ? ".done (finish with --resume)" : "");
 }
 
 /* ---- CSV ------------------------------------------------------------------------------------------ */
@@ -270,9 +303,20 @@ int batch_journal_begin(const char *table, int resume, batch_journal *j, FILE **
         if (note && notelen) snprintf(note, notelen, "%s: out of memory", jpath);
         return -1;
     }
-    /* rewrite the complete records, dropping a cut-short tail */
-    *jf = fopen(jpath, "wb");
-    for (int r = 0; *jf && r < j->n; r++) batch_journal_append(*jf, j->hash[r], j->text[r]);
+    /* the complete records (a cut-short or damaged one dropped) into a new journal that replaces
+     * the old one atomically, never rewritten in place: a crash here leaves the old journal
+     * whole; then appended to */
+    wc_txn *t = wc_txn_begin();
+    FILE *nf = NULL;
+    char terr[256];
+    int ok = t && wc_txn_file(t, jpath, &nf, terr, sizeof terr) == WC_OK;
+    for (int r = 0; ok && r < j->n; r++) ok = batch_journal_append(nf, j->hash[r], j->text[r]) == 0;
+    if (ok) {
+        ok = wc_txn_commit(t, terr, sizeof terr) == WC_OK;
+        t = NULL;
+    }
+    wc_txn_abort(t);
+    if (ok) *jf = fopen(jpath, "ab");
     if (!*jf && note && notelen) snprintf(note, notelen, "%s: cannot write the journal (no --resume later)", jpath);
     return 0;
 }

@@ -42,9 +42,20 @@ uint64_t batch_hash_str(uint64_t h, const char *s);
 /* Hash a file's bytes on top of *h; 0 on success, -1 when it cannot be read (*h unchanged). */
 int batch_hash_file(const char *path, uint64_t *h);
 
+/* ---- shard tables ------------------------------------------------------------------------
+ * A shard's table starts with two columns: task = "i/T" (task i of T) and run =
+ * "<16 hex>.<8 hex>": the identity of the run (a hash of the program version, the scene or the
+ * inputs and every parameter that shapes a row, and the shard count N; the same in every part
+ * of one run) and a checksum of the rest of the row. batch_merge refuses parts of different
+ * runs and rows edited by hand. */
+/* Write one shard row: "i/T,RUN.SUM," then row (len bytes, without its newline) and "\n". */
+void batch_shard_row(FILE *f, long task, long ntasks, uint64_t run, const char *row, size_t len);
+
 /* ---- resume journal ----------------------------------------------------------------------
- * OUT.csv.done holds one record per finished task: "<16 hex digits> <nbytes>\n" followed by the
- * task's table rows (nbytes bytes) and "\n". A record cut short (a killed run) is ignored. */
+ * OUT.csv.done holds one record per finished task: "<16 hex digits> <nbytes> <16 hex digits>\n"
+ * (the task's key, the length and an FNV-1a checksum of the text) followed by the task's table
+ * rows (nbytes bytes) and "\n". A record cut short (a killed run), damaged (its checksum does
+ * not match: a flipped digit) or without a checksum (an older journal) is not reused. */
 typedef struct batch_journal {
     int n, cap;
     uint64_t *hash;
@@ -60,10 +71,19 @@ int batch_journal_append(FILE *f, uint64_t hash, const char *text);
 /* Free a journal. */
 void batch_journal_free(batch_journal *j);
 /* Start the journal of the table written to path (nothing for "-"): with resume, load the last
- * run's complete records into *j; open path.done afresh and write those records back (a record
- * cut short is dropped). *jf is NULL when the journal cannot be written (note says so; the run
+ * run's complete records into *j; write those records into a new path.done that replaces the
+ * old one atomically (never rewritten in place; records cut short or damaged are dropped), then
+ * open it for appending. *jf is NULL when the journal cannot be written (note says so; the run
  * goes on). -1 when out of memory (note). */
 int batch_journal_begin(const char *table, int resume, batch_journal *j, FILE **jf, char *note, size_t notelen);
+
+/* Before a batch runs: its table (and its journal table.done), the other outputs (NULL ones
+ * skipped) can be created and none is an input (wc_txn_check). WC_OK or its error in err. */
+int batch_check_outputs(const char *table, const char *const *other, int nother, const char *const *ins, int nin,
+                        char *err, size_t errlen);
+/* The line a batch stopped by signal sig reports: "interrupted by signal S: D of N tasks done and
+ * journalled in TABLE.done (finish with --resume); no table written". */
+void batch_interrupt_note(char *buf, size_t n, int sig, int ndone, int ntasks, const char *what, const char *table);
 
 /* ---- CSV ---------------------------------------------------------------------------------- */
 
@@ -85,11 +105,16 @@ char *batch_sweep_run(const scene *sc, int timing, int *failed);
 /* Parse the measure part back: m[0..4] = speed, slip, frequency, wavelength, amplitude (NaN when
  * empty); *failed = 1 when the row holds an error. */
 void batch_sweep_measures(const char *measures, double m[5], int *failed);
-/* The journal key of a task: a hash of the program version and the effective scene. */
-uint64_t batch_sweep_hash(const scene *sc);
+/* The journal key of a task: a hash of the program version, the effective scene and whether the
+ * row is timed (timing 0: --no-timing, wall_seconds left empty; a timed row is not reused). */
+uint64_t batch_sweep_hash(const scene *sc, int timing);
 /* The header line, and the row of task i of ntasks (measures NULL: an out-of-memory row). */
 void batch_sweep_header(FILE *f, const scene_grid *g, int sharded);
-void batch_sweep_row(FILE *f, const scene_grid *g, long task, long ntasks, int sharded, const char *measures);
+/* run: 0 for an unsharded table, else the run identity (batch_sweep_run_id) of a shard's row. */
+void batch_sweep_row(FILE *f, const scene_grid *g, long task, long ntasks, uint64_t run, const char *measures);
+/* The identity of a sharded sweep: the version, the base scene (after overrides), the grid, the
+ * timing and the shard count (never 0). */
+uint64_t batch_sweep_run_id(const scene *base, const scene_grid *g, int timing, const batch_shard *sh);
 /* The drag ratio at which a scene's linear drag has the normal coefficient of a medium of
  * viscosity mu (Pa s): RFT drag is proportional to viscosity, with C_n = 5.2e-3 N s/m^2 in
  * buffer (1 mPa s; Boyle, Berri & Cohen 2012), and the scene's normal coefficient is
@@ -123,9 +148,13 @@ uint64_t batch_fit_hash(const char *path, const predict_fit_def *d);
  * column); *failed = 1 when a row holds an error. NULL when out of memory. */
 char *batch_fit_task(const char *path, const predict_fit_def *d, int *failed);
 /* The whole table: the header and the lines of tasks ids[0..n-1] (texts[j]; NULL = an
- * out-of-memory row) with "i/nfiles," in front when sharded. *out malloc'd. */
-int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int n, int nfiles, int sharded,
+ * out-of-memory row); run = 0 unsharded, else the run identity (batch_fit_run_id): the shard
+ * columns task, run in front (batch_shard_row). *out malloc'd. */
+int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int n, int nfiles, uint64_t run,
                     char **out, size_t *len);
+/* The identity of a sharded fit: the version, the options, the input names in order and the
+ * shard count (never 0). */
+uint64_t batch_fit_run_id(const predict_fit_def *d, const batch_paths *files, const batch_shard *sh);
 /* The Fig.-2B figure (plot_distances_png) from a fit table's text with the distance columns,
  * written atomically to png. */
 int batch_fit_distance_plot(const char *table, const char *png, char *err, size_t errlen);

@@ -29,7 +29,8 @@ int batch_fit_inputs(const char *const *inputs, int n, batch_paths *out) {
 
 /* ---- tasks ------------------------------------------------------------------------------------- */
 
-uint64_t batch_fit_hash(const char *path, const predict_fit_def *d) {
+/* The options that shape a row, hashed. */
+static uint64_t hash_opts(const predict_fit_def *d) {
     char opts[1024];
     snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, d->read.worm ? d->read.worm : "",
              d->read.max_frames, d->read.eigen_basis ? d->read.eigen_basis : "", d->max_gap_s, (int)d->method,
@@ -42,6 +43,20 @@ uint64_t batch_fit_hash(const char *path, const predict_fit_def *d) {
     uint64_t h = batch_hash_str(BATCH_HASH_INIT, opts);
     h = batch_hash_str(h, "|rows with K_lo,K_hi; the WIV robust estimator"); /* the rows' format */
     if (d->distances) h = batch_hash_str(h, "|distances K=7,no slip");
+    return h;
+}
+
+uint64_t batch_fit_run_id(const predict_fit_def *d, const batch_paths *files, const batch_shard *sh) {
+    uint64_t h = batch_hash_str(hash_opts(d), "run");
+    for (int i = 0; i < files->n; i++) h = batch_hash_str(h, files->v[i]);
+    char tail[32];
+    snprintf(tail, sizeof tail, "shards %d", sh ? sh->n : 0);
+    h = batch_hash_str(h, tail);
+    return h ? h : 1;
+}
+
+uint64_t batch_fit_hash(const char *path, const predict_fit_def *d) {
+    uint64_t h = hash_opts(d);
     h = batch_hash_str(h, path);
     if (batch_hash_file(path, &h) != 0) h = batch_hash_str(h, "(unreadable)");
     if (d->read.eigen_basis && batch_hash_file(d->read.eigen_basis, &h) != 0) h = batch_hash_str(h, "(no basis)");
@@ -73,19 +88,24 @@ char *batch_fit_task(const char *path, const predict_fit_def *d, int *failed) {
     return buf;
 }
 
-int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int n, int nfiles, int sharded,
+int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int n, int nfiles, uint64_t run,
                     char **out, size_t *len) {
     FILE *m = open_memstream(out, len);
     if (!m) return WC_ENOMEM;
-    if (sharded) fputs("task,", m);
+    if (run) fputs("task,run,", m);
     fputs(predict_fit_header(d), m);
     for (int j = 0; j < n; j++) {
         const char *t = texts[j] ? texts[j] : "out of memory\n";
         while (*t) {
             const char *nl = strchr(t, '\n');
             size_t l = nl ? (size_t)(nl - t) + 1 : strlen(t);
-            if (sharded) fprintf(m, "%d/%d,", ids[j], nfiles);
-            fwrite(t, 1, l, m);
+            if (run) {
+                size_t k = l;
+                while (k > 0 && (t[k - 1] == '\n' || t[k - 1] == '\r')) k--;
+                batch_shard_row(m, ids[j], nfiles, run, t, k);
+            } else {
+                fwrite(t, 1, l, m);
+            }
             t += l;
         }
     }

@@ -1,7 +1,8 @@
 /* batch_merge.c — joining the shard tables of `sweep --shard` and `fit --shard` into the table an
- * unsharded run writes (batch.h). Every part starts with the column task = "i/T"; the rows are
- * put in task order (several rows of one task, the worms of one file, keep their order) and the
- * task column is dropped. */
+ * unsharded run writes (batch.h). Every part starts with the columns task = "i/T" and run (the
+ * run's identity and the row's checksum: parts of different runs and rows edited by hand are
+ * refused); the rows are put in task order (several rows of one task, the worms of one file,
+ * keep their order) and the two columns are dropped. */
 #define _POSIX_C_SOURCE 200809L
 #include "batch/batch.h"
 
@@ -66,6 +67,8 @@ typedef struct merge {
     mrow *rows;
     int nrows, cap;
     long total;
+    unsigned long long run; /* the run identity of the first row read */
+    int have_run;
 } merge;
 
 /* The rows of part p (its text in m->texts[p]). 0 or -1 with err. */
@@ -74,6 +77,10 @@ static int read_part(merge *m, int p, char *err, size_t errlen) {
     const char *nl = strchr(buf, '\n');
     if (strncmp(buf, "task,", 5) != 0 || !nl) {
         snprintf(err, errlen, "%s:1: not a shard table (the first column must be 'task'; write it with --shard)", name);
+        return -1;
+    }
+    if (strncmp(buf, "task,run,", 9) != 0) {
+        snprintf(err, errlen, "%s:1: no run column (a shard table of an older wormcrawl: run the shard again)", name);
         return -1;
     }
     size_t hl = (size_t)(nl - buf) + 1;
@@ -100,7 +107,37 @@ static int read_part(merge *m, int p, char *err, size_t errlen) {
             batch_csv_free(fl, nf);
             return -1;
         }
+        /* the run identity, the same in every row of every part, and the row's checksum */
+        unsigned long long run = 0;
+        unsigned sum = 0;
+        int idlen = 0;
+        if (nf < 3 || sscanf(fl[1], "%16llx.%8x%n", &run, &sum, &idlen) != 2 || fl[1][idlen] != 0) {
+            snprintf(err, errlen, "%s:%d: run: expected RUN.SUM, got '%s'", name, line, nf > 1 ? fl[1] : "");
+            batch_csv_free(fl, nf);
+            return -1;
+        }
         batch_csv_free(fl, nf);
+        if (!m->have_run) {
+            m->run = run;
+            m->have_run = 1;
+        } else if (run != m->run) {
+            snprintf(err, errlen, "%s:%d: from another run than %s (run %016llx, not %016llx: another scene, "
+                     "inputs, option or shard count)", name, line, m->parts[0], run, m->run);
+            return -1;
+        }
+        const char *c1 = strchr(start, ','), *rest = c1 ? strchr(c1 + 1, ',') : NULL;
+        if (!rest) {
+            snprintf(err, errlen, "%s:%d: expected task,run,...", name, line);
+            return -1;
+        }
+        rest++;
+        size_t rl = (size_t)(q - rest);
+        while (rl > 0 && (rest[rl - 1] == '\n' || rest[rl - 1] == '\r')) rl--;
+        uint64_t s = batch_hash(BATCH_HASH_INIT, rest, rl);
+        if ((unsigned)(s ^ (s >> 32)) != sum) {
+            snprintf(err, errlen, "%s:%d: task %ld: the row does not match its checksum (edited by hand?)", name, line, ti);
+            return -1;
+        }
         if (m->total < 0) m->total = tt;
         if (tt != m->total) {
             snprintf(err, errlen, "%s:%d: task %ld/%ld: the parts disagree on the number of tasks (%ld)", name, line, ti,
@@ -113,8 +150,7 @@ static int read_part(merge *m, int p, char *err, size_t errlen) {
             if (!nr) return snprintf(err, errlen, "%s: out of memory", name), -1;
             m->rows = nr;
         }
-        const char *comma = strchr(start, ',');
-        m->rows[m->nrows++] = (mrow){ti, p, seq++, comma + 1, (size_t)(q - comma - 1)};
+        m->rows[m->nrows++] = (mrow){ti, p, seq++, rest, (size_t)(q - rest)};
     }
     return 0;
 }
@@ -147,7 +183,7 @@ static int check_tasks(const merge *m, char *err, size_t errlen) {
 int batch_merge(const char *const *parts, int nparts, char **out, size_t *outlen, char *err, size_t errlen) {
     *out = NULL;
     *outlen = 0;
-    merge m = {parts, calloc((size_t)(nparts > 0 ? nparts : 1), sizeof(char *)), NULL, NULL, 0, 0, -1};
+    merge m = {parts, calloc((size_t)(nparts > 0 ? nparts : 1), sizeof(char *)), NULL, NULL, 0, 0, -1, 0, 0};
     int rc = m.texts ? 0 : -1;
     if (rc) snprintf(err, errlen, "out of memory");
     for (int p = 0; p < nparts && rc == 0; p++) {
@@ -164,7 +200,7 @@ int batch_merge(const char *const *parts, int nparts, char **out, size_t *outlen
             snprintf(err, errlen, "out of memory");
             rc = -1;
         } else {
-            fputs(m.header ? m.header + 5 : "", f);
+            fputs(m.header ? m.header + 9 : "", f); /* without task,run, */
             for (int r = 0; r < m.nrows; r++) fwrite(m.rows[r].text, 1, m.rows[r].len, f);
             if (fclose(f) != 0) rc = -1;
         }

@@ -80,7 +80,7 @@ void batch_sweep_measures(const char *text, double m[5], int *failed) {
     batch_csv_free(f, n);
 }
 
-uint64_t batch_sweep_hash(const scene *sc) {
+uint64_t batch_sweep_hash(const scene *sc, int timing) {
     char *buf = NULL;
     size_t n = 0;
     FILE *m = open_memstream(&buf, &n);
@@ -89,12 +89,13 @@ uint64_t batch_sweep_hash(const scene *sc) {
     scene_write(sc, m);
     fclose(m);
     h = batch_hash(h, buf, n);
+    h = batch_hash_str(h, timing ? "timing" : "no-timing"); /* a row with wall_seconds or without */
     free(buf);
     return h;
 }
 
 void batch_sweep_header(FILE *f, const scene_grid *g, int sharded) {
-    if (sharded) fputs("task,", f);
+    if (sharded) fputs("task,run,", f);
     for (int k = 0; k < g->ndims; k++) {
         io_csv_field(f, scene_grid_column(g->dims[k].key));
         fputc(',', f);
@@ -103,15 +104,46 @@ void batch_sweep_header(FILE *f, const scene_grid *g, int sharded) {
           "wall_seconds,error\n", f);
 }
 
-void batch_sweep_row(FILE *f, const scene_grid *g, long task, long ntasks, int sharded, const char *measures) {
+void batch_sweep_row(FILE *f, const scene_grid *g, long task, long ntasks, uint64_t run, const char *measures) {
     long idx[SCENE_GRID_MAX];
     scene_grid_index(g, task, idx);
-    if (sharded) fprintf(f, "%ld/%ld,", task, ntasks);
+    char *buf = NULL;
+    size_t n = 0;
+    FILE *m = run ? open_memstream(&buf, &n) : NULL;
+    FILE *o = m ? m : f;
     for (int k = 0; k < g->ndims; k++) {
-        io_csv_field(f, g->dims[k].v[idx[k]]);
-        fputc(',', f);
+        io_csv_field(o, g->dims[k].v[idx[k]]);
+        fputc(',', o);
     }
-    fputs(measures ? measures : ",,,,,,,out of memory\n", f);
+    fputs(measures ? measures : ",,,,,,,out of memory\n", o);
+    if (m && fclose(m) == 0) {
+        while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) n--;
+        batch_shard_row(f, task, ntasks, run, buf, n);
+    } else if (run) {
+        fprintf(f, "%ld/%ld,,out of memory\n", task, ntasks); /* merge refuses it */
+    }
+    free(buf);
+}
+
+uint64_t batch_sweep_run_id(const scene *base, const scene_grid *g, int timing, const batch_shard *sh) {
+    char *buf = NULL;
+    size_t n = 0;
+    uint64_t h = batch_hash_str(BATCH_HASH_INIT, "wormcrawl sweep run " WORMCRAWL_VERSION "\n");
+    FILE *m = open_memstream(&buf, &n);
+    if (m) {
+        scene_write(base, m); /* the scene with every override: --seconds, --set KEY=VALUE */
+        fclose(m);
+        h = batch_hash(h, buf, n);
+        free(buf);
+    }
+    for (int k = 0; k < g->ndims; k++) { /* the swept keys and their values, in order */
+        h = batch_hash_str(h, g->dims[k].key);
+        for (int v = 0; v < g->dims[k].nv; v++) h = batch_hash_str(h, g->dims[k].v[v]);
+    }
+    char tail[64];
+    snprintf(tail, sizeof tail, "timing %d shards %d", timing, sh ? sh->n : 0);
+    h = batch_hash_str(h, tail);
+    return h ? h : 1;
 }
 
 /* ---- the figure ------------------------------------------------------------------------------- */

@@ -434,6 +434,9 @@ int movie_render(const movie_def *d, const movie_source *a, const movie_source *
             render_stats st;
             memset(&st, 0, sizeof st);
             rc = job_frame(j, k, &st, err, errlen);
+            if (rc == 0 && wc_interrupted()) /* stop after this frame: job_free removes the temporaries */
+                rc = wc_fail(WC_EINTR, err, errlen, "%s: interrupted by signal %d after frame %d of %d: nothing written",
+                             output, wc_interrupted(), k + 1, j->nout);
             sum_draw += st.draw_ms;
             sum_read += st.readback_ms;
             if (rc == 0 && progress) progress(progress_ctx, k + 1, j->nout);

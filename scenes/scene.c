@@ -690,6 +690,13 @@ static int uses_replay(const neuro_def *nd) {
     return 0;
 }
 
+const char *scene_replay_path(const scene *sc, char *buf, size_t n) {
+    if (!sc->replay_file[0]) return NULL;
+    if (sc->replay_file[0] == '/' || !sc->dir[0]) snprintf(buf, n, "%s", sc->replay_file);
+    else snprintf(buf, n, "%s/%s", sc->dir, sc->replay_file);
+    return buf;
+}
+
 int scene_build(const scene *sc, sim_model **out, char *err, size_t errlen) {
     if (out) *out = NULL;
     if (!sc || !out) return wc_fail(WC_EARG, err, errlen, "scene_build: no scene or no model given");
@@ -704,8 +711,7 @@ int scene_build(const scene *sc, sim_model **out, char *err, size_t errlen) {
         if (!sc->replay_file[0])
             return wc_error(WC_EVALUE, err, errlen, where, "replay.file", "the timeline replays but no file is given");
         char path[2 * SCENE_PATH_MAX + 2];
-        if (sc->replay_file[0] == '/' || !sc->dir[0]) snprintf(path, sizeof path, "%s", sc->replay_file);
-        else snprintf(path, sizeof path, "%s/%s", sc->dir, sc->replay_file);
+        scene_replay_path(sc, path, sizeof path);
         io_recording rec;
         io_read_def rd = io_read_default_def();
         if (sc->replay_worm[0]) rd.worm = sc->replay_worm;

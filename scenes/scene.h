@@ -64,6 +64,9 @@ void scene_default(scene *sc);
 int scene_load(const char *path, scene *sc, char *err, size_t errlen);
 /* Apply one "section.key=value" assignment (as `wormcrawl run --set`); errors name the key. */
 int scene_set(scene *sc, const char *assignment, char *err, size_t errlen);
+/* The replay file's path (relative names joined to the scene's directory) in buf[n], or NULL when
+ * the scene names none (the inputs a command must not overwrite: the scene and this file). */
+const char *scene_replay_path(const scene *sc, char *buf, size_t n);
 /* The time step scene_build will use, s. */
 double scene_dt(const scene *sc);
 /* The drag the scene's medium (drag.medium, rft_medium_lookup) gives, written into *sd: for the

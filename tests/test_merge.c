@@ -114,7 +114,7 @@ static void t_fit_dir_shards_merge(void **s) {
         assert_true(tu_cli_run(NULL, "fit '%s' %s --estimator robust -j 1 --shard %d/3 -o '%s'", g_dir, extra, k + 1, part[k]) <= 1);
     }
     char *p1 = slurp(part[0]);
-    assert_int_equal(strncmp(p1, "task,file,", 10), 0);
+    assert_int_equal(strncmp(p1, "task,run,file,", 14), 0);
     assert_non_null(strstr(p1, "\n1/")); /* task 1 of shard 1 */
     free(p1);
     assert_int_equal(tu_cli_run(NULL, "merge '%s' '%s' '%s' '%s' --strain-table '%s'", merged, part[2], part[0], part[1], smerged), 0);
