@@ -8,8 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli_util.h"
-#include "commands.h"
+#include "app/cli_util_priv.h"
+#include "app/commands_priv.h"
 #include "predict/predict.h"
 
 #define CMD "predict"
@@ -30,6 +30,7 @@ typedef struct predict_opts {
     int scheme;      /* rft_time_scheme */
     double window_s, window_step_s;
     int window_robust;
+    int robust; /* --estimator robust */
     const char *window_csv, *window_plot;
     const char *out;
     int json;
@@ -130,6 +131,13 @@ static const cli_opt k_opts[] = {
              "posture interpolated halfway through it, second order in time)\n"
              "or reference (modes2movement's frame-by-frame scheme, first\n"
              "order; with --substeps 1 the reference's numbers)"},
+    {"--estimator", NULL, "E", CLI_CHOICE, P(robust), .choices = "reference|robust",
+     .help = "linear model: reference (default) or robust: also the noise-robust\n"
+             "K (the force balance of every frame with an instrument from other\n"
+             "frames, the tracking noise estimated from the data; README) with\n"
+             "its 95 % interval, or 'cannot tell' where the data do not\n"
+             "determine K to 10 %; the path is still predicted at the\n"
+             "reference's K (or the given one)"},
     {"--window", NULL, "S", CLI_DOUBLE, P(window_s), 0, 1e6, .flags = CLI_LO_OPEN, .expect = "a window length > 0 s",
      .help = "also fit K in sliding windows of S seconds (for recordings whose\n"
              "behaviour changes): each window's K and its 95 % interval, into\n"
@@ -207,6 +215,8 @@ static int parse_args(int argc, char **argv, predict_opts *o) {
         return cli_usage_error(CMD, "--window-csv, --window-plot, --window-step, --window-robust: need --window S");
     if (o->window_s > 0 && !o->window_csv && !o->window_plot)
         return cli_usage_error(CMD, "--window: give --window-csv FILE and/or --window-plot FILE.png");
+    if (o->robust && o->model != RFT_MODEL_LINEAR)
+        return cli_usage_error(CMD, "--estimator robust: fits K of the linear model only");
     if (o->window_s > 0 && o->model != RFT_MODEL_LINEAR)
         return cli_usage_error(CMD, "--window: fits K of the linear model only");
     if (o->window_csv && strcmp(o->window_csv, "-") == 0 && (o->json || (o->out && strcmp(o->out, "-") == 0)))
@@ -271,8 +281,14 @@ static void interval_text(char *b, size_t n, const char *name, double lo, double
         snprintf(b, n, "%s %.4g-%.4g", name, lo, hi);
 }
 
+/* --estimator robust: its answer and diagnostics */
+typedef struct robust_out {
+    rft_fit_result res;
+    rft_robust_info info;
+} robust_out;
+
 /* The --json object. 0, or -1 when stdout cannot be written. */
-static int print_json(const predict_opts *op, const predict_result *r) {
+static int print_json(const predict_opts *op, const predict_result *r, const robust_out *rb) {
     const predict_opts o = *op;
     const rft_prediction pred = r->pred;
     const rft_track tr = r->track;
@@ -280,54 +296,55 @@ static int print_json(const predict_opts *op, const predict_result *r) {
     const io_worm *w = &rec.worms[r->worm];
     const double seconds = r->seconds;
     const int body_frame = r->body_frame, fitted = r->fitted;
-    yajl_gen g = cli_json_new();
-    yajl_gen_map_open(g);
-    cli_json_key(g, "model");
-    cli_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
-    cli_json_key(g, "ratio");
-    cli_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
-    cli_json_key(g, "phi");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
-    cli_json_key(g, "diverged");
-    cli_json_bool(g, pred.diverged);
-    cli_json_key(g, "frames");
-    cli_json_int(g, pred.nrows);
-    cli_json_key(g, "segments");
-    cli_json_int(g, pred.nsegments);
-    cli_json_key(g, "fit_error");
-    cli_json_num(g, pred.fit_error);
-    cli_json_key(g, "obs_distance_um");
-    cli_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
-    cli_json_key(g, "pred_distance_um");
-    cli_json_num(g, pred.pred_distance_um);
-    cli_json_key(g, "seconds");
-    cli_json_num(g, seconds);
-    cli_json_key(g, "file");
-    cli_json_str(g, o.file);
-    cli_json_key(g, "worm");
-    cli_json_str(g, w->id);
-    cli_json_key(g, "strain");
-    cli_json_str(g, rec.strain[0] ? rec.strain : NULL);
-    cli_json_key(g, "format");
-    cli_json_str(g, rec.format);
-    cli_json_key(g, "fit_method");
-    cli_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
-    cli_json_key(g, "fit_evals");
-    cli_json_int(g, pred.fit_evals);
-    cli_json_key(g, "nonconverged");
-    cli_json_int(g, pred.nonconverged);
-    cli_json_key(g, "body_frame");
-    cli_json_bool(g, body_frame);
-    cli_json_key(g, "posture_only");
-    cli_json_bool(g, w->posture_only);
-    cli_json_key(g, "length_um");
-    cli_json_num(g, tr.length_um);
-    cli_json_key(g, "fps");
-    cli_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
-    cli_json_key(g, "frames_filled");
-    cli_json_int(g, tr.nfilled);
-    cli_json_key(g, "frames_dropped");
-    cli_json_int(g, tr.ndropped);
+    cli_json cj;
+    wc_json *g = cli_json_open(&cj);
+    wc_json_obj(g);
+    wc_json_key(g, "model");
+    wc_json_str(g, pred.model == RFT_MODEL_POWER ? "power" : "linear");
+    wc_json_key(g, "ratio");
+    wc_json_num(g, pred.model == RFT_MODEL_LINEAR ? pred.ratio : NAN);
+    wc_json_key(g, "phi");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? pred.phi : NAN);
+    wc_json_key(g, "diverged");
+    wc_json_bool(g, pred.diverged);
+    wc_json_key(g, "frames");
+    wc_json_int(g, pred.nrows);
+    wc_json_key(g, "segments");
+    wc_json_int(g, pred.nsegments);
+    wc_json_key(g, "fit_error");
+    wc_json_num(g, pred.fit_error);
+    wc_json_key(g, "obs_distance_um");
+    wc_json_num(g, w->posture_only ? NAN : pred.obs_distance_um);
+    wc_json_key(g, "pred_distance_um");
+    wc_json_num(g, pred.pred_distance_um);
+    wc_json_key(g, "seconds");
+    wc_json_num(g, seconds);
+    wc_json_key(g, "file");
+    wc_json_str(g, o.file);
+    wc_json_key(g, "worm");
+    wc_json_str(g, w->id);
+    wc_json_key(g, "strain");
+    wc_json_str(g, rec.strain[0] ? rec.strain : NULL);
+    wc_json_key(g, "format");
+    wc_json_str(g, rec.format);
+    wc_json_key(g, "fit_method");
+    wc_json_str(g, fitted ? method_name((rft_fit_method)o.r.method) : NULL);
+    wc_json_key(g, "fit_evals");
+    wc_json_int(g, pred.fit_evals);
+    wc_json_key(g, "nonconverged");
+    wc_json_int(g, pred.nonconverged);
+    wc_json_key(g, "body_frame");
+    wc_json_bool(g, body_frame);
+    wc_json_key(g, "posture_only");
+    wc_json_bool(g, w->posture_only);
+    wc_json_key(g, "length_um");
+    wc_json_num(g, tr.length_um);
+    wc_json_key(g, "fps");
+    wc_json_num(g, tr.dt_s > 0 ? 1.0 / tr.dt_s : NAN);
+    wc_json_key(g, "frames_filled");
+    wc_json_int(g, tr.nfilled);
+    wc_json_key(g, "frames_dropped");
+    wc_json_int(g, tr.ndropped);
     {
         const int lin = pred.model == RFT_MODEL_LINEAR;
         const double lo[2] = {lin ? pred.ratio_lo : NAN, lin ? NAN : pred.phi_lo};
@@ -335,45 +352,60 @@ static int print_json(const predict_opts *op, const predict_result *r) {
         const char *kl[2] = {"ratio_lo", "phi_lo"}, *kh[2] = {"ratio_hi", "phi_hi"};
         const char *kb[2] = {"ratio_hi_bounded", "phi_hi_bounded"};
         for (int j = 0; j < 2; j++) {
-            cli_json_key(g, kl[j]);
-            cli_json_num(g, lo[j]);
-            cli_json_key(g, kh[j]);
-            cli_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
-            cli_json_key(g, kb[j]);
-            if (isnan(hi[j])) cli_json_str(g, NULL);
-            else cli_json_bool(g, isfinite(hi[j]));
+            wc_json_key(g, kl[j]);
+            wc_json_num(g, lo[j]);
+            wc_json_key(g, kh[j]);
+            wc_json_num(g, hi[j]); /* infinite: null, with *_hi_bounded false */
+            wc_json_key(g, kb[j]);
+            if (isnan(hi[j])) wc_json_str(g, NULL);
+            else wc_json_bool(g, isfinite(hi[j]));
         }
         char it[160];
         interval_text(it, sizeof it, lin ? "K" : "phi", lo[lin ? 0 : 1], hi[lin ? 0 : 1]);
-        cli_json_key(g, "interval");
-        cli_json_str(g, fitted ? it : NULL);
-        cli_json_key(g, "undulation_period_s");
-        cli_json_num(g, pred.period_s);
-        cli_json_key(g, "interval_blocks");
-        cli_json_int(g, pred.nblocks);
+        wc_json_key(g, "interval");
+        wc_json_str(g, fitted ? it : NULL);
+        wc_json_key(g, "undulation_period_s");
+        wc_json_num(g, pred.period_s);
+        if (rb) {
+            wc_json_key(g, "ratio_robust");
+            wc_json_num(g, rb->res.value); /* null: cannot tell */
+            wc_json_key(g, "ratio_robust_estimate");
+            wc_json_num(g, rb->info.estimate);
+            wc_json_key(g, "ratio_robust_lo");
+            wc_json_num(g, rb->res.lo);
+            wc_json_key(g, "ratio_robust_hi");
+            wc_json_num(g, rb->res.hi);
+            wc_json_key(g, "ratio_robust_hi_bounded");
+            if (isnan(rb->res.hi)) wc_json_str(g, NULL);
+            else wc_json_bool(g, isfinite(rb->res.hi));
+            wc_json_key(g, "noise_um");
+            wc_json_num(g, rb->info.noise_um);
+        }
+        wc_json_key(g, "interval_blocks");
+        wc_json_int(g, pred.nblocks);
     }
-    cli_json_key(g, "heading_change_deg");
-    cli_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
-    cli_json_key(g, "substeps");
-    cli_json_int(g, pred.substeps);
-    cli_json_key(g, "time_scheme");
-    cli_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
-    cli_json_key(g, "substeps_converged");
+    wc_json_key(g, "heading_change_deg");
+    wc_json_num(g, pred.nrows > 0 ? pred.pred_theta[pred.nrows - 1] * 180.0 / M_PI : NAN);
+    wc_json_key(g, "substeps");
+    wc_json_int(g, pred.substeps);
+    wc_json_key(g, "time_scheme");
+    wc_json_str(g, !body_frame ? "reference" : o.scheme == RFT_TIME_MIDPOINT ? "midpoint" : "reference");
+    wc_json_key(g, "substeps_converged");
     if (pred.substeps_converged < 0)
-        cli_json_str(g, NULL);
+        wc_json_str(g, NULL);
     else
-        cli_json_bool(g, pred.substeps_converged);
-    cli_json_key(g, "power_units");
-    cli_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
+        wc_json_bool(g, pred.substeps_converged);
+    wc_json_key(g, "power_units");
+    wc_json_str(g, pred.model != RFT_MODEL_POWER ? NULL
                     : o.power_units == RFT_POWER_PHYSICAL ? "physical" : "body-per-frame");
-    cli_json_key(g, "agar_pct");
-    cli_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
-    yajl_gen_map_close(g);
-    return cli_json_finish(g, stdout);
+    wc_json_key(g, "agar_pct");
+    wc_json_num(g, pred.model == RFT_MODEL_POWER ? o.agar_pct : NAN);
+    wc_json_obj_end(g);
+    return cli_json_close(&cj, stdout);
 }
 
 /* The short summary on stdout. */
-static void print_summary(const predict_opts *op, const predict_result *r) {
+static void print_summary(const predict_opts *op, const predict_result *r, const robust_out *rb) {
     const predict_opts o = *op;
     const rft_prediction pred = r->pred;
     const rft_track tr = r->track;
@@ -393,7 +425,11 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
                r->def.fit_ratio ? (pred.diverged ? " (fit diverged: no slip is best)" : " (fitted)")
                            : (k_posture_default ? " (default for posture-only input)" : " (given)"));
     } else {
-        printf("power-law RFT, phi = %.4g%s", pred.phi, r->def.fit_phi ? " (fitted)" : " (given)");
+        const int at_end = r->def.fit_phi && o.r.method != RFT_FIT_NELDER_MEAD &&
+                           (pred.phi >= RFT_PHI_FIT_MAX * (1 - 1e-6) || pred.phi <= RFT_PHI_FIT_MIN * (1 + 1e-6));
+        printf("power-law RFT, phi = %.4g%s", pred.phi,
+               at_end ? " (fitted: at the end of the searched range, not determined)"
+                      : r->def.fit_phi ? " (fitted)" : " (given)");
     }
     if (fitted) printf(" by %s in %d evaluations", method_name((rft_fit_method)o.r.method), pred.fit_evals);
     printf(", fit error %.4g (L/frame)^2", pred.fit_error);
@@ -407,6 +443,16 @@ static void print_summary(const predict_opts *op, const predict_result *r) {
                       lin ? pred.ratio_hi : pred.phi_hi);
         printf("95 %% interval: %s; %d blocks of %.2f s (undulation period %.2f s)\n", it, pred.nblocks,
                pred.block_s, pred.period_s);
+    }
+    if (rb) {
+        char it[160];
+        interval_text(it, sizeof it, "K", rb->res.lo, rb->res.hi);
+        if (rb->res.resolved)
+            printf("robust estimator: K = %.4g, 95 %% interval %s; tracking noise %.2f um\n", rb->res.value,
+                   it + 2, rb->info.noise_um);
+        else
+            printf("robust estimator: cannot tell K to 10 %% (estimate %.4g; 95 %% interval: %s); tracking noise "
+                   "%.2f um\n", rb->info.estimate, it, rb->info.noise_um);
     }
     if (!w->posture_only)
         printf("path length: observed %.1f um, predicted %.1f um (%.1f %%); %s integration\n",
@@ -445,7 +491,7 @@ static int write_windows(const predict_opts *o, const predict_result *r, wc_txn 
     }
     if (rc == 0 && o->window_plot) {
         char title[600], perr[256];
-        snprintf(title, sizeof title, "%s: K in %g s windows%s", cli_basename(o->file), o->window_s,
+        snprintf(title, sizeof title, "%s: K in %g s windows%s", wc_path_base(o->file), o->window_s,
                  o->window_robust ? " (robust estimator)" : "");
         if (wc_txn_file(txn, o->window_plot, &f, err, errlen) != WC_OK) rc = -1;
         else if (predict_windows_plot(wr, nw, title, f, perr, sizeof perr) != 0) {
@@ -491,6 +537,15 @@ int cmd_predict(int argc, char **argv) {
         }
     }
     if (o.window_s > 0 && write_windows(&o, &r, txn, err, sizeof err) != 0) goto fail;
+    robust_out rbo, *rb = NULL;
+    if (o.robust) {
+        rft_fit_def fd = rft_fit_default_def();
+        if (rft_fit_linear_robust_ex(&r.track, NULL, &fd, &rbo.res, &rbo.info) != WC_OK) {
+            snprintf(err, sizeof err, "%s: worm %s: the robust fit failed", o.file, r.rec.worms[r.worm].id);
+            goto fail;
+        }
+        rb = &rbo;
+    }
     if (o.plot) {
         if (wc_txn_file(txn, o.plot, &fpng, err, sizeof err) != WC_OK) goto fail;
         char perr[768];
@@ -512,12 +567,12 @@ int cmd_predict(int argc, char **argv) {
         if (wc_txn_commit(t, err, sizeof err) != WC_OK) goto fail;
     }
     if (o.json) {
-        if (print_json(&o, &r) != 0) {
+        if (print_json(&o, &r, rb) != 0) {
             snprintf(err, sizeof err, "stdout: write failed");
             goto fail;
         }
     } else if (!o.out || strcmp(o.out, "-") != 0) {
-        print_summary(&o, &r);
+        print_summary(&o, &r, rb);
     }
     status = CLI_EXIT_OK;
     goto done;
