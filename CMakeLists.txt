@@ -15,6 +15,7 @@ option(WORMCRAWL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSaniti
 option(WORMCRAWL_TESTS "Build the test suite (needs cmocka)" ON)
 option(WORMCRAWL_BENCH "Build the benchmarks" ON)
 option(WORMCRAWL_PYTHON "Build the Python package (needs python3-dev, python3-numpy)" ON)
+option(WORMCRAWL_FUZZ "Build the libFuzzer targets (tests/fuzz; clang, with ASan+UBSan)" OFF)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -24,6 +25,7 @@ pkg_check_modules(YAJL REQUIRED IMPORTED_TARGET yajl)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)       # io/mat5_guard.c inflates MAT v5 elements
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
@@ -33,7 +35,19 @@ pkg_check_modules(SIMDJSON IMPORTED_TARGET simdjson)         # io/: fast WCON pa
 
 # Warnings as errors on project code only.
 set(WC_WARN -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
-if(WORMCRAWL_SANITIZE)
+if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+  # clang (the fuzz build) also flags unused static helpers that macros generate per element type
+  list(APPEND WC_WARN -Wno-unused-function)
+endif()
+if(WORMCRAWL_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "WORMCRAWL_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  # coverage for libFuzzer everywhere; the fuzz targets link -fsanitize=fuzzer themselves
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all -g)
+  add_link_options(-fsanitize=address,undefined)
+elseif(WORMCRAWL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
@@ -71,7 +85,7 @@ target_compile_options(wormcrawl_objects PRIVATE ${WC_WARN} -fopenmp-simd -fno-m
 target_include_directories(wormcrawl_objects PRIVATE ${OSMESA_INCLUDE_DIRS})
 # What the library links, as PREFIX:module of the pkg_check_modules calls above: the one list
 # behind the link line, wormcrawl.pc's Requires and wormcrawlConfig.cmake's static target.
-set(WC_LIB_PC YAJL:yajl INIH:inih LIBPNG:libpng CAIRO:cairo)
+set(WC_LIB_PC YAJL:yajl ZLIB:zlib INIH:inih LIBPNG:libpng CAIRO:cairo)  # zlib: io/mat5_guard.c measures compressed MAT elements
 # What it opens with dlopen the first time a module needs it (base/base_dl_priv.h): headers only,
 # and the soname of the library found here, read from it, for <module>/<lib>_api.c to open.
 # Linked, these cost every process ~17 million instructions and ~600 page faults at start-up.
@@ -206,4 +220,7 @@ if(WORMCRAWL_BENCH)
 endif()
 if(WORMCRAWL_PYTHON)
   add_subdirectory(python)
+endif()
+if(WORMCRAWL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -88,6 +88,16 @@
     X(H5check_version) \
     X(H5free_memory) \
     X(H5open) \
+    X(H5Fget_create_plist) \
+    X(H5Iget_type) \
+    X(H5Lget_info) \
+    X(H5Literate_by_name) \
+    X(H5Oclose) \
+    X(H5Oget_info_by_name2) \
+    X(H5Oopen_by_addr) \
+    X(H5Pget_sizes) \
+    X(H5Pget_userblock) \
+    X(H5dont_atexit) \
     /* end */
 
 typedef struct io_hdf5_api {
@@ -180,5 +190,15 @@ int io_hdf5_load(char *err, size_t errlen);
 #define H5check_version (*io_hdf5.H5check_version)
 #define H5free_memory (*io_hdf5.H5free_memory)
 #define H5open (*io_hdf5.H5open)
+#define H5Fget_create_plist (*io_hdf5.H5Fget_create_plist)
+#define H5Iget_type (*io_hdf5.H5Iget_type)
+#define H5Lget_info (*io_hdf5.H5Lget_info)
+#define H5Literate_by_name (*io_hdf5.H5Literate_by_name)
+#define H5Oclose (*io_hdf5.H5Oclose)
+#define H5Oget_info_by_name2 (*io_hdf5.H5Oget_info_by_name2)
+#define H5Oopen_by_addr (*io_hdf5.H5Oopen_by_addr)
+#define H5Pget_sizes (*io_hdf5.H5Pget_sizes)
+#define H5Pget_userblock (*io_hdf5.H5Pget_userblock)
+#define H5dont_atexit (*io_hdf5.H5dont_atexit)
 #endif
 #endif

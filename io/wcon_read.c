@@ -58,6 +58,7 @@
  */
 #define _XOPEN_SOURCE 700
 #include "io/wcon_priv.h"
+#include "io/zip_guard_priv.h"
 
 /* ---- chunk links ------------------------------------------------------------------------------------ */
 
@@ -283,7 +284,11 @@ static int read_path(reader *R, const char *path) {
     unsigned char magic[4] = {0};
     size_t nm = fread(magic, 1, 4, f);
     fclose(f);
-    if (nm == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) return read_zip(R, path);
+    if (nm == 4 && memcmp(magic, "PK\x03\x04", 4) == 0) {
+        int g = io_zip_guard(path, io_limit_bytes(R->def, path), R->err, R->errlen); /* before inflating */
+        if (g) return R->rc = g;
+        return read_zip(R, path);
+    }
     return read_files(R, path);
 }
 
