@@ -16,6 +16,7 @@
 typedef struct compare_opts {
     const char *worm[2], *basis;
     int json, max_frames;
+    cli_rft_opts lim; /* --max-frames, --max-memory */
 } compare_opts;
 
 #define C(m) offsetof(compare_opts, m)
@@ -30,6 +31,8 @@ static const cli_opt k_opts[] = {
              "(default: eigenWorms.mat beside A or B, else\n"
              "../shared/data/eigenworms/eigenWorms.mat; none: the distributions are skipped)"},
     {"--json", NULL, NULL, CLI_FLAG, C(json), .help = "one JSON object {\"a\": {...}, \"b\": {...}} instead of the table"},
+    CLI_ROW_MAX_FRAMES(C(lim)),
+    CLI_ROW_MAX_MEMORY(C(lim)),
 };
 #undef C
 
@@ -139,6 +142,7 @@ static void emit_json(wc_json *g, const calibrate_gait *m) {
 int cmd_compare(int argc, char **argv) {
     compare_opts o;
     memset(&o, 0, sizeof o);
+    o.lim = cli_rft_opts_default();
     cli_args args;
     int prc = cli_parse(&k_cmd, argc, argv, &o, &args);
     if (prc >= 0) return prc;
@@ -162,6 +166,8 @@ int cmd_compare(int argc, char **argv) {
         rd.worm = worms[k];
         rd.max_frames = o.max_frames;
         rd.eigen_basis = o.basis;
+        rd.limit_frames = o.lim.limit_frames;
+        rd.limit_bytes = o.lim.limit_bytes;
         if (calibrate_measure_file(files[k], &rd, have_basis ? &basis : NULL, &m[k], err, sizeof err) != WC_OK) {
             fprintf(stderr, "wormcrawl compare: %s\n", err);
             calibrate_gait_free(&m[0]);

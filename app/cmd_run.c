@@ -67,7 +67,10 @@ static const cli_cmd k_cmd = {
     "                max_overlap_um / max_overlap_fraction (how far the written body passes\n"
     "                through itself, um / of its diameter; 0 = never), contact_steps, and more\n"
     "A run stopped by the health check (NaN, runaway energy, shape error) writes nothing.\n",
-    k_opts, CLI_NOPTS(k_opts), "Exit status: 0 ok, 1 bad scene or failed run, 2 bad usage.\n",
+    k_opts, CLI_NOPTS(k_opts),
+    "The three files are written together or not at all; none may be the scene or its replay.\n"
+    "Exit status: 0 ok, 1 bad scene or failed run, 2 bad usage (a bad --set, --ratio or\n"
+    "--seconds value included).\n",
     1, 1, "no scene file given", "more than one scene given ('%s')"};
 
 static int make_dir(const char *dir) {
@@ -114,94 +117,6 @@ static void write_path(FILE *f, const sim_recording *r) {
     fprintf(f, "t_s,cm_x_um,cm_y_um,heading_rad\n");
     for (int i = 0; i < r->nframes; i++)
         fprintf(f, "%.10g,%.10g,%.10g,%.10g\n", r->t[i], r->cm_x[i], r->cm_y[i], r->heading[i]);
-}
-
-static void write_summary(FILE *f, const scene *sc, const sim_model *m, const sim_state *st,
-                          const sim_recording *r, const sim_kinematics *k, double wall,
-                          const char *settings) {
-    const sim_def *d = sim_model_def(m);
-    const neuro_def *nd = neuro_model_def(sim_model_neuro(m));
-    cli_json cj;
-    wc_json *g = cli_json_open(&cj);
-    wc_json_obj(g);
-    wc_json_key(g, "scene"); wc_json_str(g, sc->name);
-    wc_json_key(g, "scene_file"); wc_json_str(g, sc->path[0] ? sc->path : NULL);
-    wc_json_key(g, "segments"); wc_json_int(g, sim_model_segments(m));
-    {
-        /* the medium (rft/'s table): renderers draw a liquid or an agar plate from it */
-        rft_medium md;
-        int have = d->drag.medium[0] && rft_medium_lookup(d->drag.medium, &md, NULL, 0) == WC_OK;
-        wc_json_key(g, "medium"); wc_json_str(g, have ? md.name : NULL);
-        wc_json_key(g, "medium_kind"); wc_json_str(g, have ? rft_medium_kind_name(md.kind) : NULL);
-        wc_json_key(g, "viscosity_mPa_s"); wc_json_num(g, have ? md.viscosity_mPa_s : NAN);
-        wc_json_key(g, "agar_pct"); wc_json_num(g, have ? md.agar_pct : NAN);
-        /* false when the scene set the drag by hand (alpha_t, ratio, a K path, the power law) */
-        int from = have && d->drag.law == SIM_DRAG_LINEAR &&
-                   fabs(sim_drag_alpha_t(&d->drag) / md.alpha_t_Ns_m2 - 1) < 1e-12 &&
-                   fabs(d->drag.ratio * md.alpha_t_Ns_m2 / md.alpha_n_Ns_m2 - 1) < 1e-12;
-        wc_json_key(g, "drag_from_medium"); wc_json_bool(g, from);
-    }
-    wc_json_key(g, "drag_law"); wc_json_str(g, d->drag.law == SIM_DRAG_POWER ? "power" : "linear");
-    wc_json_key(g, "ratio"); wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio : NAN);
-    wc_json_key(g, "alpha_n_Ns_m2");
-    wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? d->drag.ratio * sim_drag_alpha_t(&d->drag) : NAN);
-    wc_json_key(g, "alpha_t_Ns_m2"); wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR ? sim_drag_alpha_t(&d->drag) : NAN);
-    wc_json_key(g, "proprioception"); wc_json_int(g, nd->proprio.enabled);
-    wc_json_key(g, "sim_seconds"); wc_json_num(g, r->sim_seconds);
-    wc_json_key(g, "wall_seconds"); wc_json_num(g, wall);
-    wc_json_key(g, "realtime_factor"); wc_json_num(g, wall > 0 ? r->sim_seconds / wall : NAN);
-    wc_json_key(g, "steps"); wc_json_int(g, r->steps);
-    wc_json_key(g, "dt_s"); wc_json_num(g, sim_model_dt(m));
-    wc_json_key(g, "frames"); wc_json_int(g, r->nframes);
-    wc_json_key(g, "fps"); wc_json_num(g, sc->fps);
-    wc_json_key(g, "mean_speed_um_s"); wc_json_num(g, k->mean_speed_um_s);
-    wc_json_key(g, "frequency_hz"); wc_json_num(g, k->frequency_hz);
-    wc_json_key(g, "wavelength_body_lengths"); wc_json_num(g, k->wavelength_body_lengths);
-    wc_json_key(g, "amplitude"); wc_json_num(g, k->amplitude);
-    wc_json_key(g, "curvature_amplitude_per_L"); wc_json_num(g, k->curvature_amplitude_per_L);
-    wc_json_key(g, "wave_direction"); wc_json_int(g, k->wave_direction);
-    wc_json_key(g, "slip"); wc_json_num(g, k->slip);
-    wc_json_key(g, "analytic_slip");
-    wc_json_num(g, d->drag.law == SIM_DRAG_LINEAR && isfinite(k->amplitude) ? sim_analytic_slip(k->amplitude, d->drag.ratio) : NAN);
-    wc_json_key(g, "heading_change_deg"); wc_json_num(g, k->heading_change_deg);
-    wc_json_key(g, "min_head_tail_distance_body_lengths"); wc_json_num(g, k->min_head_tail_distance_body_lengths);
-    wc_json_key(g, "head_tail_contact_s"); wc_json_num(g, k->head_tail_contact_s);
-    {
-        /* self-contact: how far the written body passes through itself (sim_skeleton_overlap
-         * with the body's own radius), and what the contact stage did */
-        const sim_def *sd = sim_model_def(m);
-        int last;
-        long csteps, rewinds;
-        double cap;
-        sim_state_contacts(st, &last, &csteps, &rewinds, &cap);
-        wc_json_key(g, "max_overlap_um"); wc_json_num(g, k->max_overlap_um);
-        wc_json_key(g, "max_overlap_fraction"); wc_json_num(g, k->max_overlap_um / (2.0 * sd->body.radius_um));
-        wc_json_key(g, "max_overlap_t_s"); wc_json_num(g, k->max_overlap_t_s);
-        wc_json_key(g, "contact_enabled"); wc_json_num(g, sd->contact.enabled);
-        wc_json_key(g, "contact_steps"); wc_json_num(g, (double)csteps);
-        wc_json_key(g, "contact_rewinds"); wc_json_num(g, (double)rewinds);
-    }
-    wc_json_key(g, "path_length_um"); wc_json_num(g, k->path_length_um);
-    wc_json_key(g, "body_length_um"); wc_json_num(g, k->length_um);
-    double se, pw, pmax;
-    sim_state_health_max(st, &se, &pw);
-    sim_model_limits(m, &pmax, NULL);
-    wc_json_key(g, "max_shape_error_per_L"); wc_json_num(g, se);
-    wc_json_key(g, "max_drag_power_W"); wc_json_num(g, pw);
-    wc_json_key(g, "drag_power_limit_W"); wc_json_num(g, pmax);
-    wc_json_key(g, "timeline");
-    wc_json_arr(g);
-    for (int i = 0; i < nd->nevents; i++) {
-        wc_json_obj(g);
-        wc_json_key(g, "start_s"); wc_json_num(g, nd->events[i].start_s);
-        wc_json_key(g, "behaviour"); wc_json_str(g, neuro_behaviour_name(nd->events[i].behaviour));
-        wc_json_obj_end(g);
-    }
-    wc_json_arr_end(g);
-    wc_json_key(g, "settings");
-    wc_json_embed(g, settings); /* null when missing or damaged */
-    wc_json_obj_end(g);
-    cli_json_close(&cj, f);
 }
 
 /* The movie of the run just simulated, from memory (as `wormcrawl render` draws a scene). */
@@ -252,7 +167,7 @@ int cmd_run(int argc, char **argv) {
         if (!strcmp(name, "--ratio")) snprintf(a, sizeof a, "drag.ratio=%s", v);
         else if (!strcmp(name, "--seconds")) snprintf(a, sizeof a, "run.duration_s=%s", v);
         else snprintf(a, sizeof a, "%s", v);
-        if (apply_set(&sc, a)) return CLI_EXIT_RUNTIME;
+        if (apply_set(&sc, a)) return CLI_EXIT_USAGE; /* a bad option value is bad usage (as in sweep) */
     }
     if (dump) {
         printf("; effective scene %s (dt = %.17g s)\n", sc.name, scene_dt(&sc));
@@ -267,8 +182,6 @@ int cmd_run(int argc, char **argv) {
     }
     /* too short a run to measure: the measures stay NaN */
     if (res.kin_status && !quiet) fprintf(stderr, "wormcrawl run: %s: %s (measures left empty)\n", scene_path, res.kin_err);
-    const sim_model *model = res.model;
-    const sim_state *state = res.state;
     const sim_recording rec = res.rec;
     const sim_kinematics kin = res.kin;
     const double wall = res.wall_s;
@@ -279,45 +192,35 @@ int cmd_run(int argc, char **argv) {
         status = CLI_EXIT_RUNTIME;
     }
     char *settings = scene_json_text(&sc);
-    io_atomic aw, ap, as;
-    int nopen = 0;
     char p_wcon[4200], p_path[4200], p_sum[4200];
     snprintf(p_wcon, sizeof p_wcon, "%s/worm.wcon", outdir);
     snprintf(p_path, sizeof p_path, "%s/path.csv", outdir);
     snprintf(p_sum, sizeof p_sum, "%s/summary.json", outdir);
+    /* one transaction: the three files are renamed into place together, only once all three
+     * are written, and none of them may be the scene or the recording it replays */
+    wc_txn *txn = status == CLI_EXIT_OK ? wc_txn_begin() : NULL;
+    FILE *fw = NULL, *fp = NULL, *fs = NULL;
     if (status == CLI_EXIT_OK) {
-        if (io_atomic_open(&aw, p_wcon, err, sizeof err) == WC_OK) nopen = 1;
-        if (nopen == 1 && io_atomic_open(&ap, p_path, err, sizeof err) == WC_OK) nopen = 2;
-        if (nopen == 2 && io_atomic_open(&as, p_sum, err, sizeof err) == WC_OK) nopen = 3;
-        if (nopen < 3) {
+        int rc = txn ? WC_OK : wc_fail(WC_ENOMEM, err, sizeof err, "%s: out of memory", outdir);
+        if (rc == WC_OK) rc = wc_txn_input(txn, scene_path);
+        char rp[2 * SCENE_PATH_MAX + 2];
+        if (rc == WC_OK && scene_replay_path(&sc, rp, sizeof rp)) rc = wc_txn_input(txn, rp);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_wcon, &fw, err, sizeof err);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_path, &fp, err, sizeof err);
+        if (rc == WC_OK) rc = wc_txn_file(txn, p_sum, &fs, err, sizeof err);
+        if (rc == WC_OK) rc = scene_result_write_wcon(&sc, &res, settings, wc_write_stdio, fw, err, sizeof err);
+        if (rc == WC_OK) {
+            write_path(fp, &rec);
+            scene_result_write_summary(&sc, &res, settings, wc_write_stdio, fs);
+            rc = wc_txn_commit(txn, err, sizeof err); /* checks every write, then renames all */
+            txn = NULL;
+        }
+        if (rc != WC_OK) {
             fprintf(stderr, "wormcrawl run: %s\n", err);
             status = CLI_EXIT_RUNTIME;
         }
     }
-    if (status == CLI_EXIT_OK) {
-        if (scene_result_write_wcon(&sc, &res, settings, wc_write_stdio, aw.f, err, sizeof err) != WC_OK) {
-            fprintf(stderr, "wormcrawl run: %s: %s\n", p_wcon, err);
-            status = CLI_EXIT_RUNTIME;
-        } else {
-            write_path(ap.f, &rec);
-            write_summary(as.f, &sc, model, state, &rec, &kin, wall, settings);
-        }
-    }
-    if (status == CLI_EXIT_OK) {
-        /* commit only when all three were written; a failed commit aborts the rest */
-        io_atomic *all[3] = {&aw, &ap, &as};
-        for (int i = 0; i < 3; i++) {
-            if (status == CLI_EXIT_OK && io_atomic_commit(all[i], err, sizeof err)) {
-                fprintf(stderr, "wormcrawl run: %s\n", err);
-                status = CLI_EXIT_RUNTIME;
-            }
-            if (status != CLI_EXIT_OK) io_atomic_abort(all[i]); /* no-op once committed */
-        }
-    } else {
-        if (nopen >= 1) io_atomic_abort(&aw);
-        if (nopen >= 2) io_atomic_abort(&ap);
-        if (nopen >= 3) io_atomic_abort(&as);
-    }
+    wc_txn_abort(txn);
     if (status == CLI_EXIT_OK && movie && write_movie(&sc, &res, movie, ro.movie_size) != 0) status = CLI_EXIT_RUNTIME;
     if (status == CLI_EXIT_OK && !quiet) {
         printf("%s: %.3g s simulated in %.3g s (%.0fx real time, %ld steps); speed %.4g um/s, "

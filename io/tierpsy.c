@@ -33,6 +33,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "io/io.h"
+#include "io/h5_guard_priv.h"
 #include "io/io_priv.h"
 
 #include <errno.h>
@@ -46,6 +47,7 @@ typedef struct {
     char *err;
     size_t errlen;
     hid_t fid;
+    double budget; /* io_read_def's memory limit, bytes */
 } tctx;
 
 /* ---- attributes ---- */
@@ -197,6 +199,10 @@ static int check_extent(tctx *c, hid_t dset, const char *name, hsize_t nelem, si
         return wc_fail(WC_EFORMAT, c->err, c->errlen,
                        "%s: %s: claims %.0f bytes of data but the file stores %llu (damaged dataset)", c->path, name,
                        need, (unsigned long long)stored);
+    /* read as doubles: up to 8 bytes per element */
+    if (need / (double)elsize * 8.0 > c->budget)
+        return wc_fail(WC_ELIMIT, c->err, c->errlen, "%s: %s: %.0f elements need %.3g MB, over the memory limit of %.3g MB",
+                       c->path, name, need / (double)elsize, need / (double)elsize * 8.0 / 1e6, c->budget / 1e6);
     return 0;
 }
 
@@ -328,6 +334,13 @@ static int open_file(tread *t) {
     if (t->c.fid < 0)
         return wc_fail(WC_EFORMAT, err, errlen, "%s: file: cannot be opened as HDF5 (corrupt or truncated)", path);
     hid_t fid = t->c.fid;
+    /* the headers of every object read below, before HDF5 decodes their attributes (h5_guard.c) */
+    static const char *const objs[] = {TD, "/plate_worms", "/coordinates", "/coordinates/skeletons", "/skeleton",
+                                       "/experiment_info", NULL};
+    for (int i = 0; objs[i]; i++) {
+        int grc = io_h5_check_object(path, fid, objs[i], err, errlen);
+        if (grc) return grc;
+    }
     if (H5Lexists(fid, "/coordinates", H5P_DEFAULT) > 0 && H5Lexists(fid, "/coordinates/skeletons", H5P_DEFAULT) > 0) {
         t->featuresN = 1;
         t->skpath = "/coordinates/skeletons";
@@ -353,6 +366,9 @@ static int open_file(tread *t) {
     if (nr_h == 0) return wc_fail(WC_EVALUE, err, errlen, "%s: " TD ": no rows", path);
     if (nr_h > (hsize_t)INT32_MAX) return wc_fail(WC_EFORMAT, err, errlen, "%s: " TD ": too many rows", path);
     int rc = check_extent(&t->c, t->td, TD, nr_h, H5Tget_size(t->tdtype));
+    if (rc == WC_OK && (double)nr_h * 9 * sizeof(double) > t->c.budget) /* the nine per-row arrays */
+        rc = wc_fail(WC_ELIMIT, err, errlen, "%s: " TD ": %llu rows need %.3g MB, over the memory limit of %.3g MB", path,
+                     (unsigned long long)nr_h, (double)nr_h * 72 / 1e6, t->c.budget / 1e6);
     t->nr = (int)nr_h;
     return rc;
 }
@@ -703,13 +719,11 @@ int io_read_tierpsy_unlocked(const char *path, const io_read_def *def, io_record
     FILE *fp = fopen(path, "rb");
     if (!fp) return wc_fail(WC_EOPEN, err, errlen, "%s: cannot open: %s", path, strerror(errno));
     fclose(fp);
-    H5E_auto2_t old_fn = NULL;
-    void *old_data = NULL;
-    H5Eget_auto2(H5E_DEFAULT, &old_fn, &old_data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    io_h5_state h5s; /* error printing off, no HDF5 shutdown at exit (h5_guard.c) */
+    io_h5_begin(&h5s);
     tread t;
     memset(&t, 0, sizeof t);
-    t.c = (tctx){path, err, errlen, -1};
+    t.c = (tctx){path, err, errlen, -1, (double)io_limit_bytes(def, path)};
     t.def = def;
     t.td = t.tdtype = t.tdspace = t.sk = t.skspace = t.memspace = -1;
     int rc = open_file(&t);
@@ -720,7 +734,7 @@ int io_read_tierpsy_unlocked(const char *path, const io_read_def *def, io_record
     if (rc == WC_OK) rc = read_worms(&t, rec);
     if (rc == WC_OK) rc = finish(&t, rec);
     tread_free(&t);
-    H5Eset_auto2(H5E_DEFAULT, old_fn, old_data);
+    io_h5_end(&h5s);
     if (rc != WC_OK) io_recording_free(rec);
     return rc;
 }

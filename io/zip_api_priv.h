@@ -24,6 +24,7 @@
     X(zip_stat) \
     X(zip_stat_index) \
     X(zip_strerror) \
+    X(zip_stat_init) \
     /* end */
 
 typedef struct io_zip_api {
@@ -52,5 +53,6 @@ int io_zip_load(char *err, size_t errlen);
 #define zip_stat (*io_zip.zip_stat)
 #define zip_stat_index (*io_zip.zip_stat_index)
 #define zip_strerror (*io_zip.zip_strerror)
+#define zip_stat_init (*io_zip.zip_stat_init)
 #endif
 #endif

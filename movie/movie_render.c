@@ -210,6 +210,23 @@ static int job_window(job *j, char *err, size_t errlen) {
                        a->path, j->from, j->to, t_first, t_last);
     j->nout = j->kind == MOVIE_OUT_PNG ? 1 : (int)floor((j->to - j->from) * j->d->fps / j->d->speed + 1e-9) + 1;
     if (j->nout > 10000000) return wc_fail(WC_EARG, err, errlen, "%s: %d frames is too many", j->output, j->nout);
+    /* time bounded by what the recording holds: a window across a long gap (a 6-frame file with a
+     * 1e5 s gap asked for 3 million frames, hours of rendering) is refused, not rendered */
+    long held = 0;
+    double gap = 0, gap_at = t_first;
+    for (int i = 0; i < a->nframes; i++) {
+        if (a->t[i] >= j->from && a->t[i] <= j->to) held++;
+        if (i && a->t[i] - a->t[i - 1] > gap && a->t[i] > j->from && a->t[i - 1] < j->to) {
+            gap = a->t[i] - a->t[i - 1];
+            gap_at = a->t[i - 1];
+        }
+    }
+    if (j->kind != MOVIE_OUT_PNG && (double)j->nout > 100.0 * (double)held + 300.0) {
+        return wc_fail(WC_EVALUE, err, errlen,
+                       "%.900s: the window %g..%g s holds %ld recorded frames but would need %d movie frames (a gap of "
+                       "%g s after %g s): choose a window with --from/--to",
+                       a->path, j->from, j->to, held, j->nout, gap, gap_at);
+    }
     /* the compare input runs on its own clock, its first frame aligned with INPUT's first frame */
     j->cmp_shift = j->b ? j->b->t[0] - t_first : 0;
     return WC_OK;
@@ -459,6 +476,9 @@ int movie_render(const movie_def *d, const movie_source *a, const movie_source *
             render_stats st;
             memset(&st, 0, sizeof st);
             rc = job_frame(j, k, &st, err, errlen);
+            if (rc == 0 && wc_interrupted()) /* stop after this frame: job_free removes the temporaries */
+                rc = wc_fail(WC_EINTR, err, errlen, "%s: interrupted by signal %d after frame %d of %d: nothing written",
+                             output, wc_interrupted(), k + 1, j->nout);
             sum_draw += st.draw_ms;
             sum_read += st.readback_ms;
             if (rc == 0 && progress) progress(progress_ctx, k + 1, j->nout);

@@ -54,8 +54,7 @@ static void fit_worm(const char *path, const io_recording *rec, const io_worm *w
     snprintf(r->worm, sizeof r->worm, "%s", w->id);
     snprintf(r->strain, sizeof r->strain, "%s", rec->strain);
     rft_track tr;
-    rft_preproc_def pd = rft_preproc_default_def();
-    pd.max_gap_s = fd->max_gap_s;
+    rft_preproc_def pd = predict_preproc_def(&fd->read, fd->max_gap_s);
     if (predict_track(path, w, &pd, &tr, r->err, sizeof r->err) != 0) return;
     rft_predict_def d = rft_predict_default_def();
     d.model = RFT_MODEL_LINEAR;

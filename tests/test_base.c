@@ -27,7 +27,7 @@ static void t_error_format(void **st) {
     assert_int_equal(wc_error(WC_EFORMAT, err, sizeof err, "run.wcon", "data[3]", "t is %s", "empty"), WC_EFORMAT);
     assert_string_equal(err, "run.wcon: data[3]: t is empty");
     wc_error(WC_EVALUE, err, sizeof err, NULL, "", "no %s\nnewline\r!", "file"); /* one line */
-    assert_string_equal(err, "no file newline !");
+    assert_string_equal(err, "no file\\x0Anewline\\x0D!"); /* escaped (wc_escape_line) */
     wc_error(WC_EARG, err, sizeof err, "sim", NULL, "what");
     assert_string_equal(err, "sim: what");
     assert_int_equal(wc_fail(WC_EOPEN, err, sizeof err, "%s: cannot open", "x"), WC_EOPEN);
