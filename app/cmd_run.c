@@ -1,12 +1,10 @@
 /* cmd_run.c — `wormcrawl run`: simulate a scene and write worm.wcon, path.csv, summary.json. */
-#define _DEFAULT_SOURCE /* open_memstream, mkdir, getcwd */
+#define _DEFAULT_SOURCE /* open_memstream, getcwd */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <sys/types.h>
 #include <unistd.h>
 
 #include "app/cli_util_priv.h"
@@ -72,26 +70,6 @@ static const cli_cmd k_cmd = {
     "Exit status: 0 ok, 1 bad scene or failed run, 2 bad usage (a bad --set, --ratio or\n"
     "--seconds value included).\n",
     1, 1, "no scene file given", "more than one scene given ('%s')"};
-
-static int make_dir(const char *dir) {
-    struct stat st;
-    if (stat(dir, &st) == 0) {
-        if (S_ISDIR(st.st_mode)) return 0;
-        errno = ENOTDIR;
-        return -1;
-    }
-    char tmp[4096];
-    if (strlen(dir) >= sizeof tmp) return -1;
-    snprintf(tmp, sizeof tmp, "%s", dir);
-    for (char *p = tmp + 1; *p; p++) {
-        if (*p != '/') continue;
-        *p = 0;
-        if (stat(tmp, &st) != 0 && mkdir(tmp, 0777) != 0 && errno != EEXIST) return -1;
-        *p = '/';
-    }
-    if (mkdir(tmp, 0777) != 0 && errno != EEXIST) return -1;
-    return 0;
-}
 
 /* Apply one --set; a relative replay.file given on the command line is relative to the
  * current directory, not to the scene file. */
@@ -187,7 +165,7 @@ int cmd_run(int argc, char **argv) {
     const double wall = res.wall_s;
 
     int status = CLI_EXIT_OK;
-    if (make_dir(outdir)) {
+    if (wc_mkdirs(outdir) != WC_OK) {
         fprintf(stderr, "wormcrawl run: %s: cannot create the output directory: %s\n", outdir, strerror(errno));
         status = CLI_EXIT_RUNTIME;
     }
