@@ -71,12 +71,12 @@ target_compile_options(wormcrawl_objects PRIVATE ${WC_WARN} -fopenmp-simd -fno-m
 target_include_directories(wormcrawl_objects PRIVATE ${OSMESA_INCLUDE_DIRS})
 # What the library links, as PREFIX:module of the pkg_check_modules calls above: the one list
 # behind the link line, wormcrawl.pc's Requires and wormcrawlConfig.cmake's static target.
-set(WC_LIB_PC YAJL:yajl INIH:inih LIBPNG:libpng CAIRO:cairo)
+set(WC_LIB_PC YAJL:yajl INIH:inih LIBPNG:libpng)
 # What it opens with dlopen the first time a module needs it (base/base_dl_priv.h): headers only,
 # and the soname of the library found here, read from it, for <module>/<lib>_api.c to open.
-# Linked, these cost every process ~17 million instructions and ~600 page faults at start-up.
+# Linked, these cost every process ~19 million instructions and ~650 page faults at start-up.
 find_program(WC_READELF NAMES readelf ${CMAKE_READELF})
-foreach(d MATIO:io/matio_api.c HDF5:io/hdf5_api.c LIBZIP:io/zip_api.c ODE:sim/ode_api.c)
+foreach(d MATIO:io/matio_api.c HDF5:io/hdf5_api.c LIBZIP:io/zip_api.c ODE:sim/ode_api.c CAIRO:plot/cairo_api.c)
   string(REPLACE ":" ";" d "${d}")
   list(GET d 0 _prefix)
   list(GET d 1 _src)

@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include <cairo.h>
+#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
 
 #define PLOT_PI 3.14159265358979323846
 
@@ -387,6 +387,7 @@ int plot_write_png(const plot_fig *fig, FILE *f, char *err, size_t errlen) {
         snprintf(err, errlen, "plot: figure size must be 16..20000 pixels");
         return -1;
     }
+    if (plot_cairo_load(err, errlen)) return -1;
     cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, fig->width, fig->height);
     if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
         snprintf(err, errlen, "plot: cannot create a %dx%d image: %s", fig->width, fig->height,

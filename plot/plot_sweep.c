@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include <cairo.h>
+#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
 
 #include "sim/sim.h"
 
@@ -291,6 +291,7 @@ static void sweep_panel(cairo_t *cr, double bx0, double by0, double bx1, double 
 
 int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s, int gait,
                    const plot_gait_ref *ref, const char *title, FILE *f, char *err, size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = gait ? 1500 : 800, H = 900;
     double kmin = INFINITY, kmax = -INFINITY;
     for (int i = 0; i < ns; i++)
@@ -317,6 +318,7 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
 
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     int W = 120 + 28 * (nb > 8 ? nb : 8), H = 520;
     if (W > 6000) W = 6000;
     double lo = INFINITY, hi = -INFINITY;
@@ -362,6 +364,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
 
 int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE *f, char *err,
                        size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 560;
     const double kcap = 1e4; /* diverged fits (K >= 1e4) are drawn at the right edge */
     double kmin = INFINITY, kmax = -INFINITY, lo = INFINITY, hi = -INFINITY;

@@ -3,9 +3,9 @@
  * The loader against libraries that exist and that do not: a missing library gives WC_EOPEN
  * and a one-line message naming it and its Debian package; a missing symbol names the symbol;
  * a library that loads fills every entry with the address the dynamic linker would use. Then
- * the point of it all: `wormcrawl --version` loads none of HDF5, libmatio, libzip, ODE (their
- * absence from the executable's dependencies is the start-up saving, BENCHMARKS.md), and the
- * readers and the simulator still open them when they need them. */
+ * the point of it all: `wormcrawl --version` loads none of HDF5, libmatio, libzip, ODE, cairo
+ * (their absence from the executable's dependencies is the start-up saving, BENCHMARKS.md), and
+ * the readers, the simulator and the plots still open them when they need them. */
 #define _GNU_SOURCE
 #include "testutil.h"
 #include "base/base.h"
@@ -68,7 +68,9 @@ static void t_cli_start_up(void **st) {
     char cmd[4200], *out = NULL;
     snprintf(cmd, sizeof cmd, "LD_TRACE_LOADED_OBJECTS=1 '%s' 2>&1", tu_cli());
     assert_int_equal(tu_run(cmd, &out), 0);
-    static const char *const heavy[] = {"libhdf5", "libmatio", "libzip", "libode", "libcurl", "libcrypto", NULL};
+    static const char *const heavy[] = {"libhdf5", "libmatio", "libzip", "libode", "libcurl",
+                                        "libcrypto", "libcairo", "libfontconfig", "libfreetype",
+                                        "libX11", NULL};
     for (int i = 0; heavy[i]; i++) {
         if (strstr(out, heavy[i])) print_message("the CLI links %s:\n%s\n", heavy[i], out);
         assert_null(strstr(out, heavy[i]));
@@ -88,6 +90,16 @@ static void t_opened_when_needed(void **st) {
     snprintf(cmd, sizeof cmd, "'%s' run '%s' -o '%s' --seconds 0.5 2>&1", tu_cli(), tu_scene("forward.scene"), dir);
     assert_int_equal(tu_run(cmd, &out), 0);
     free(out);
+    const char *png = tu_tmppath("lazy_plot.png");
+    snprintf(cmd, sizeof cmd, "'%s' predict '%s' --plot '%s' 2>&1", tu_cli(), tu_fixture("render/tiny.wcon"), png);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    free(out);
+    FILE *f = fopen(png, "rb");
+    unsigned char magic[8] = {0};
+    assert_non_null(f);
+    assert_int_equal(fread(magic, 1, 8, f), 8);
+    fclose(f);
+    assert_memory_equal(magic, "\x89PNG\r\n\x1a\n", 8);
 }
 
 int main(void) {
