@@ -6,6 +6,7 @@
 #include <pthread.h>
 
 plot_cairo_api plot_cairo;
+int plot_cairo_ready;
 
 #ifndef WC_SONAME /* set by CMakeLists.txt from the library the build found */
 #define WC_SONAME "libcairo.so.2"
@@ -18,7 +19,10 @@ static void *const k_slots[] = {PLOT_CAIRO_SYMS(PLOT_CAIRO_SLOT) NULL};
 static wc_dl_lib k_lib = {k_names, "libcairo2", k_syms, k_slots, ""};
 static pthread_once_t g_once = PTHREAD_ONCE_INIT;
 
-static void load(void) { wc_dl_open(&k_lib); }
+static void load(void) {
+    wc_dl_open(&k_lib);
+    plot_cairo_ready = k_lib.err[0] == 0;
+}
 
 int plot_cairo_load(char *err, size_t errlen) {
     pthread_once(&g_once, load);

@@ -1,7 +1,8 @@
 /* cairo_api_priv.h — the cairo entry points plot/ calls (plot_path.c, plot_sweep.c), from a table
  * that plot_cairo_load() fills with dlopen on first use (base/base_dl_priv.h says why and how):
- * include this instead of <cairo.h>, and call plot_cairo_load() at the gates (plot_write_png,
- * plot_sweep_png, plot_strains_png, plot_distances_png) before any call. Linked, cairo with
+ * include this instead of <cairo.h>, and call plot_cairo_load() at the gates (plot_write_png and
+ * every plot_*_png: its first line) before any call; page() in plot_sweep.c aborts with a message
+ * when a figure forgot its gate. Linked, cairo with
  * fontconfig, freetype, pixman and X11's client libraries cost every process ~1.7 million
  * instructions and ~17 shared libraries at start-up (BENCHMARKS.md, start-up).
  * A new cairo call needs its name in PLOT_CAIRO_SYMS and a #define line below; until both are
@@ -57,6 +58,7 @@ typedef struct plot_cairo_api {
 } plot_cairo_api;
 
 extern plot_cairo_api plot_cairo;
+extern int plot_cairo_ready; /* 1 once plot_cairo_load has filled the table */
 
 /* Open cairo once per process: 0, or -1 with a one-line message in err. Thread-safe. */
 int plot_cairo_load(char *err, size_t errlen);

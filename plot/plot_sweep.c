@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
@@ -101,6 +102,10 @@ static void draw_axes(cairo_t *cr, const axes *a, const char *xlabel, const char
 
 /* A white W x H page with a bold title (font size, baseline offset), ready for normal text. */
 static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf) {
+    if (!plot_cairo_ready) { /* a figure function without the gate its first line must be */
+        fprintf(stderr, "wormcrawl: internal error: a plot/ figure calls cairo before plot_cairo_load\n");
+        abort();
+    }
     *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     cairo_t *cr = cairo_create(*sf);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -381,6 +386,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
 }
 
 int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *f, char *err, size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 480;
     double lo = INFINITY, hi = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
     for (int i = 0; i < n; i++) {
