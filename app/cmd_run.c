@@ -236,6 +236,7 @@ static void write_summary(FILE *f, const scene *sc, const sim_model *m, const si
     cli_json_num(g, d->drag.law == SIM_DRAG_LINEAR && isfinite(k->amplitude) ? sim_analytic_slip(k->amplitude, d->drag.ratio) : NAN);
     cli_json_key(g, "heading_change_deg"); cli_json_num(g, k->heading_change_deg);
     cli_json_key(g, "min_head_tail_distance_body_lengths"); cli_json_num(g, k->min_head_tail_distance_body_lengths);
+    cli_json_key(g, "head_tail_contact_s"); cli_json_num(g, k->head_tail_contact_s);
     {
         /* self-contact: how far the written body passes through itself (sim_skeleton_overlap
          * with the body's own radius), and what the contact stage did */

@@ -3,7 +3,8 @@
  *   - a body bent into a constant curvature k0 is written as a circular arc of radius 1/k0 (to
  *     1e-4 L at 12 segments: no corners at the joints) and of length L;
  *   - the written skeleton has length L and the chain's centroid at every N;
- *   - the curvature kymogram of forward crawling at 12 segments is that of 49 segments within
+ *   - the curvature kymogram of forward crawling (the prescribed wave on the stiff body) at 12
+ *     segments is that of 49 segments within
  *     5 % RMS and its peak within 5 % (a chain resampled linearly has a corner at every joint:
  *     170 % RMS, 4x the peak curvature);
  *   - every shipped scene gives every summary measure (speed, frequency, wavelength, amplitude,
@@ -114,8 +115,9 @@ typedef struct {
     int ok;
 } run_out;
 
-/* Run a scene file at N segments (N = 0: as written); 0 ok, 77 skipped (no shared data). */
-static int run_scene_file(const char *path, int N, run_out *o) {
+/* Run a scene file at N segments (N = 0: as written) with extra settings (NULL-terminated, or
+ * NULL); 0 ok, 77 skipped (no shared data). */
+static int run_scene_sets(const char *path, int N, const char *const *sets, run_out *o) {
     char err[2048], set[4200];
     scene sc;
     scene_default(&sc);
@@ -135,6 +137,7 @@ static int run_scene_file(const char *path, int N, run_out *o) {
         snprintf(set, sizeof set, "body.segments=%d", N);
         assert_int_equal(scene_set(&sc, set, err, sizeof err), WC_OK);
     }
+    for (int i = 0; sets && sets[i]; i++) assert_int_equal(scene_set(&sc, sets[i], err, sizeof err), WC_OK);
     sim_model *m = NULL;
     rc = scene_build(&sc, &m, err, sizeof err);
     if (rc) print_message("%s\n", err);
@@ -153,6 +156,14 @@ static int run_scene_file(const char *path, int N, run_out *o) {
     return 0;
 }
 
+static int run_scene_file(const char *path, int N, run_out *o) { return run_scene_sets(path, N, NULL, o); }
+
+/* The prescribed travelling wave on the stiff body of the first simulator (1e-13 N m^2), which
+ * the body realises at every N: the checks of the centreline itself. (The proprioceptive gait of
+ * forward.scene makes its own wave, whose phase drifts with N: the summary measures below.) */
+static const char *const k_prescribed[] = {"proprio.enabled=0", "body.stiffness_Nm2=1e-13",
+                                           "muscle.max_curvature_per_L=20", NULL};
+
 static void t_length_and_centroid(void **state) {
     (void)state;
     const int Ns[3] = {12, 25, 49};
@@ -160,9 +171,13 @@ static void t_length_and_centroid(void **state) {
         int N = Ns[j];
         sim_def d = sim_default_def();
         d.body.segments = N;
+        d.body.stiffness_Nm2 = 1e-13; /* k_prescribed's body and wave */
+        neuro_def nd = neuro_default_def();
+        nd.proprio.enabled = 0;
+        nd.muscle.max_curvature_per_L = 20;
         sim_model *m = NULL;
         char err[512];
-        assert_int_equal(sim_model_create(&d, NULL, &m, err, sizeof err), WC_OK);
+        assert_int_equal(sim_model_create(&d, &nd, &m, err, sizeof err), WC_OK);
         sim_state *s = NULL;
         assert_int_equal(sim_state_create(m, &s, err, sizeof err), WC_OK);
         for (int k = 0; k < 100; k++) assert_int_equal(sim_step(m, s, err, sizeof err), WC_OK);
@@ -204,8 +219,8 @@ static void t_curvature_kymogram_converges(void **state) {
     (void)state;
     run_out a, b;
     const char *path = tu_scene("forward.scene");
-    assert_int_equal(run_scene_file(path, 12, &a), 0);
-    assert_int_equal(run_scene_file(path, 49, &b), 0);
+    assert_int_equal(run_scene_sets(path, 12, k_prescribed, &a), 0);
+    assert_int_equal(run_scene_sets(path, 49, k_prescribed, &b), 0);
     assert_int_equal(a.r.nframes, b.r.nframes);
     assert_int_equal(a.r.npts, 49);
     size_t n = (size_t)a.r.nframes * 47;
@@ -341,6 +356,7 @@ static double closing_arc(int N, int contact, double k0, double k1, double *x_ou
     sim_def d = sim_default_def();
     d.body.segments = N;
     d.contact.enabled = contact;
+    d.body.stiffness_Nm2 = 1e-13; /* the stiff body of the first simulator: it follows the replay */
     neuro_def nd = neuro_default_def();
     nd.replay.angles = angles;
     nd.replay.nframes = 2;
