@@ -1,8 +1,8 @@
 /* cairo_api_priv.h — the cairo entry points plot/ calls (plot_path.c, plot_sweep.c), from a table
  * that plot_cairo_load() fills with dlopen on first use (base/base_dl_priv.h says why and how):
  * include this instead of <cairo.h>, and call plot_cairo_load() at the gates (plot_write_png and
- * every plot_*_png: its first line) before any call; page() in plot_sweep.c aborts with a message
- * when a figure forgot its gate. Linked, cairo with
+ * every plot_*_png: its first line) before any call; page() in plot_sweep.c opens it too when a
+ * figure forgot its gate (and exits with the message when it cannot). Linked, cairo with
  * fontconfig, freetype, pixman and X11's client libraries cost every process ~1.7 million
  * instructions and ~17 shared libraries at start-up (BENCHMARKS.md, start-up).
  * A new cairo call needs its name in PLOT_CAIRO_SYMS and a #define line below; until both are

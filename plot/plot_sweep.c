@@ -102,9 +102,11 @@ static void draw_axes(cairo_t *cr, const axes *a, const char *xlabel, const char
 
 /* A white W x H page with a bold title (font size, baseline offset), ready for normal text. */
 static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf) {
-    if (!plot_cairo_ready) { /* a figure function without the gate its first line must be */
-        fprintf(stderr, "wormcrawl: internal error: a plot/ figure calls cairo before plot_cairo_load\n");
-        abort();
+    char lerr[512];
+    if (!plot_cairo_ready && plot_cairo_load(lerr, sizeof lerr)) {
+        /* only a figure without its gate gets here (the gate returns the error to the caller) */
+        fprintf(stderr, "wormcrawl: %s\n", lerr);
+        exit(EXIT_FAILURE);
     }
     *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     cairo_t *cr = cairo_create(*sf);
@@ -505,6 +507,7 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
 int plot_gait_png(const plot_gait_point *sim, int n, const plot_gait_point *ref, int nref,
                   const char *ref_label, double band, const char *title, FILE *f, char *err,
                   size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 1200, H = 460;
     cairo_surface_t *sf;
     cairo_t *cr = page(W, H, title, 15, 12, &sf);
