@@ -94,10 +94,6 @@ static int put_s(PyObject *d, const char *key, const char *s) { return put(d, ke
 
 /* ---- read ---------------------------------------------------------------------------------- */
 
-static const char *holds_name(io_holds h) {
-    return h == IO_HOLDS_CENTROID ? "centroid" : h == IO_HOLDS_PERIMETER ? "perimeter" : "skeleton";
-}
-
 PyDoc_STRVAR(read_doc, "read(path, worm=None, max_frames=0, basis=None, fps=0, um_per_px=0, min_frames=0) -> "
                        "(info: dict, worms: list[dict])\n\n"
                        "Low level: io_read() without copies; use wormcrawl.read().");
@@ -169,7 +165,7 @@ static PyObject *py_read(PyObject *self, PyObject *args, PyObject *kw) {
             put(d, "cx", view(w->cx, NPY_DOUBLE, nf, 0, owner)) ||
             put(d, "cy", view(w->cy, NPY_DOUBLE, nf, 0, owner)) || put_f(d, "fps", w->fps) ||
             put_f(d, "length_um", w->length_um) || put_b(d, "posture_only", w->posture_only) ||
-            put_s(d, "holds", holds_name(w->holds)) || put_b(d, "has_perimeter", w->has_perimeter) ||
+            put_s(d, "holds", io_holds_name(w->holds)) || put_b(d, "has_perimeter", w->has_perimeter) ||
             put_s(d, "head", w->head) || put_s(d, "ventral", w->ventral))
             goto fail;
     }
@@ -338,19 +334,6 @@ static void free_scene_result(PyObject *cap) {
     }
 }
 
-/* The scene's settings as a JSON object text (scene_write_json), malloc'd; NULL on failure. */
-static char *scene_json(const scene *sc) {
-    wc_buf b = {0};
-    wc_json j;
-    wc_json_begin(&j, wc_buf_write, &b);
-    int rc = scene_write_json(sc, &j);
-    if (wc_json_end(&j) != WC_OK || rc != WC_OK) {
-        wc_buf_free(&b);
-        return NULL;
-    }
-    return wc_buf_take(&b);
-}
-
 static int put_num_or_nan(PyObject *d, const char *key, int ok, double v) { return put_f(d, key, ok ? v : NAN); }
 
 /* summary.json's facts of a run, from the scene_result. */
@@ -452,7 +435,7 @@ static PyObject *py_simulate(PyObject *self, PyObject *args, PyObject *kw) {
         raise_lib(rc, err, "the simulation failed");
         goto done;
     }
-    if (!(settings = scene_json(sc))) {
+    if (!(settings = scene_json_text(sc))) {
         PyErr_NoMemory();
         goto done;
     }
