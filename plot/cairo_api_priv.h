@@ -16,6 +16,7 @@
 #define PLOT_CAIRO_SYMS(X) \
     X(cairo_arc) \
     X(cairo_clip) \
+    X(cairo_close_path) \
     X(cairo_create) \
     X(cairo_curve_to) \
     X(cairo_debug_reset_static_data) \
@@ -66,6 +67,7 @@ int plot_cairo_load(char *err, size_t errlen);
 #ifndef PLOT_CAIRO_NO_REDIRECT
 #define cairo_arc (*plot_cairo.cairo_arc)
 #define cairo_clip (*plot_cairo.cairo_clip)
+#define cairo_close_path (*plot_cairo.cairo_close_path)
 #define cairo_create (*plot_cairo.cairo_create)
 #define cairo_curve_to (*plot_cairo.cairo_curve_to)
 #define cairo_debug_reset_static_data (*plot_cairo.cairo_debug_reset_static_data)
