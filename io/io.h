@@ -85,6 +85,11 @@ typedef struct io_read_def {
                                an id the file lacks is WC_EARG with the ids it has */
     int max_frames;         /* keep at most this many frames per worm (0 = all) */
     const char *eigen_basis;/* eigenworm basis .mat (NULL = look for eigenWorms.mat beside the file) */
+    long long limit_frames; /* refuse (WC_ELIMIT) a worm with more frames than this, after
+                               max_frames (default IO_DEFAULT_LIMIT_FRAMES; 0 = no limit) */
+    size_t limit_bytes;     /* refuse (WC_ELIMIT) a file whose decoded data would need more bytes than
+                               this, checked before the reader allocates them; 0 = automatic,
+                               IO_AUTO_LIMIT_BYTES of the file's size (SIZE_MAX = no limit) */
     /* Calibration overrides, applied by io_read after any reader: */
     double fps;             /* frame rate, 1/s (0 = the file's): times are rescaled so that the
                                worm's nominal frame rate is fps (frame numbers become frame / fps) */
@@ -98,8 +103,21 @@ typedef struct io_read_def {
                                flagged in t_uncalibrated / xy_uncalibrated), e.g. to describe it */
 } io_read_def;
 
-/* Defaults: all worms, all frames, basis found beside the file, the file's calibration, and
- * uncalibrated files refused. */
+/* Default frame limit: 10 million frames per worm (3.8 days at 30 fps). */
+#define IO_DEFAULT_LIMIT_FRAMES 10000000LL
+/* Automatic memory limit for a file of file_bytes bytes: 64 MiB + 64x its size, at most 16 GiB.
+ * Real recordings decode to 2-20x their size (compressed skeletons, eigenworm amplitudes rebuilt
+ * into skeletons); a damaged size field or a decompression bomb asks for far more. */
+#define IO_AUTO_LIMIT_BYTES(file_bytes)                                                  \
+    ((double)(file_bytes) * 64.0 + 64.0 * 1048576.0 > 16.0 * 1073741824.0                \
+         ? (size_t)(16.0 * 1073741824.0)                                                 \
+         : (size_t)((double)(file_bytes) * 64.0 + 64.0 * 1048576.0))
+/* The memory limit def sets for the file at path (resolves the automatic limit). */
+size_t io_limit_bytes(const io_read_def *def, const char *path);
+
+
+/* Defaults: all worms, all frames, basis found beside the file, the file's calibration,
+ * uncalibrated files refused, the limits above. */
 io_read_def io_read_default_def(void);
 
 /* Apply def's overrides (fps, um_per_px), refusal of uncalibrated input and min_frames to a

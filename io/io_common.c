@@ -24,11 +24,20 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 io_read_def io_read_default_def(void) {
     io_read_def d;
     memset(&d, 0, sizeof d);
+    d.limit_frames = IO_DEFAULT_LIMIT_FRAMES;
     return d;
+}
+
+size_t io_limit_bytes(const io_read_def *def, const char *path) {
+    if (def && def->limit_bytes) return def->limit_bytes;
+    struct stat st;
+    double size = path && stat(path, &st) == 0 && S_ISREG(st.st_mode) ? (double)st.st_size : 0.0;
+    return IO_AUTO_LIMIT_BYTES(size);
 }
 
 /* ---- the HDF5 / matio lock ----------------------------------------------------------------- */
@@ -118,7 +127,25 @@ static int apply_def(const char *path, const io_read_def *def, io_recording *rec
     return rc;
 }
 
+static int read_any(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen);
+
+/* The frame limit holds for every reader, whatever it checked itself before allocating. */
 int io_read(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
+    io_read_def dd = io_read_default_def();
+    if (!def) def = &dd;
+    int rc = read_any(path, def, rec, err, errlen);
+    if (rc != WC_OK || def->limit_frames <= 0) return rc;
+    for (int i = 0; i < rec->nworms; i++)
+        if (rec->worms[i].nframes > def->limit_frames) {
+            wc_error(WC_ELIMIT, err, errlen, path, NULL, "worm %s: %d frames exceed the frame limit of %lld",
+                     rec->worms[i].id, rec->worms[i].nframes, def->limit_frames);
+            io_recording_free(rec);
+            return WC_ELIMIT;
+        }
+    return WC_OK;
+}
+
+static int read_any(const char *path, const io_read_def *def, io_recording *rec, char *err, size_t errlen) {
     if (!path || !rec) return wc_fail(WC_EARG, err, errlen, "io_read: no file given");
     memset(rec, 0, sizeof *rec);
     io_read_def dd = io_read_default_def();

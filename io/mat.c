@@ -28,7 +28,10 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "io/io.h"
+#include "io/h5_guard_priv.h"
 #include "io/io_priv.h"
+#include "io/limits_priv.h"
+#include "io/mat_guard_priv.h"
 
 #include <errno.h>
 #include "io/hdf5_api_priv.h"
@@ -38,19 +41,11 @@
 #define EIGEN_FPS 30.0
 
 /* ---- HDF5 error-printing guard (libmatio reads v7.3 through HDF5) ---- */
-typedef struct {
-    H5E_auto2_t fn;
-    void *data;
-} h5_quiet;
+typedef io_h5_state h5_quiet;
 
-static void quiet_begin(h5_quiet *q) {
-    q->fn = NULL;
-    q->data = NULL;
-    H5Eget_auto2(H5E_DEFAULT, &q->fn, &q->data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-}
+static void quiet_begin(h5_quiet *q) { io_h5_begin(q); } /* also: no HDF5 shutdown at exit */
 
-static void quiet_end(const h5_quiet *q) { H5Eset_auto2(H5E_DEFAULT, q->fn, q->data); }
+static void quiet_end(const h5_quiet *q) { io_h5_end(q); }
 
 /* ---- matio helpers ---- */
 
@@ -256,49 +251,30 @@ static void json_text_fields(wc_json *j, const char *key, matvar_t *s) {
     if (opened) wc_json_obj_end(j);
 }
 
-/* MAT v5 is a 128-byte header then a sequence of top-level elements (8-byte tag: type, byte
- * count). libmatio reads a zlib-compressed variable as far as the data go and may return a
- * partial struct without complaint, so walk the tags and reject a file whose last element is
- * cut short. */
-static int v5_check_complete(FILE *f, const char *path, char *err, size_t errlen) {
-    unsigned char hdr[128];
-    if (fseek(f, 0, SEEK_END) != 0) return wc_fail(WC_EFORMAT, err, errlen, "%s: file: cannot seek", path);
-    long size = ftell(f);
-    if (size < 128 || fseek(f, 0, SEEK_SET) != 0 || fread(hdr, 1, 128, f) != 128)
-        return wc_fail(WC_EFORMAT, err, errlen, "%s: file: truncated MAT header", path);
-    int swap = hdr[126] == 'M' && hdr[127] == 'I';
-    long off = 128, idx = 0;
-    while (off < size) {
-        unsigned char tag[8];
-        if (size - off < 8 || fseek(f, off, SEEK_SET) != 0 || fread(tag, 1, 8, f) != 8)
-            return wc_fail(WC_EFORMAT, err, errlen, "%s: file: truncated (element %ld at byte %ld is cut short)",
-                           path, idx + 1, off);
-        uint32_t type, nb;
-        if (swap) {
-            type = (uint32_t)tag[0] << 24 | (uint32_t)tag[1] << 16 | (uint32_t)tag[2] << 8 | tag[3];
-            nb = (uint32_t)tag[4] << 24 | (uint32_t)tag[5] << 16 | (uint32_t)tag[6] << 8 | tag[7];
-        } else {
-            type = (uint32_t)tag[3] << 24 | (uint32_t)tag[2] << 16 | (uint32_t)tag[1] << 8 | tag[0];
-            nb = (uint32_t)tag[7] << 24 | (uint32_t)tag[6] << 16 | (uint32_t)tag[5] << 8 | tag[4];
-        }
-        long long end = (long long)off + 8 + nb;
-        if (type == MAT_T_MATRIX && (end % 8)) end += 8 - end % 8; /* uncompressed: 8-byte aligned */
-        if (type == MAT_T_MATRIX && end > size && (long long)off + 8 + nb <= size) end = size;
-        if (end > size)
-            return wc_fail(WC_EFORMAT, err, errlen,
-                           "%s: file: truncated (element %ld needs %lld bytes, the file has %ld)", path, idx + 1,
-                           end, size);
-        off = (long)end;
-        idx++;
-    }
-    return WC_OK;
-}
-
-/* Open a MAT file: WC_EOPEN if it cannot be opened at all, WC_EFORMAT if not a MAT file. */
-static int open_mat(const char *path, mat_t **mat, char *err, size_t errlen) {
+/* Open a MAT file: WC_EOPEN if it cannot be opened at all, WC_EFORMAT if not a MAT file. A v5
+ * file is walked first (io_mat5_guard: dimensions against the bytes held, completeness, the
+ * memory limit), because libmatio allocates whatever a header claims; a v7.3 file (HDF5) has its
+ * whole tree checked (io_h5_check_tree). */
+static int open_mat(const char *path, const io_read_def *def, mat_t **mat, char *err, size_t errlen) {
     *mat = NULL;
     FILE *f = fopen(path, "rb");
     if (!f) return wc_fail(WC_EOPEN, err, errlen, "%s: cannot open: %s", path, strerror(errno));
+    /* MAT v7.3: version 0x0200 in the 128-byte header */
+    unsigned char hdr[128];
+    if (fread(hdr, 1, sizeof hdr, f) == sizeof hdr &&
+        ((hdr[126] == 'I' && hdr[127] == 'M' && hdr[124] == 0x00 && hdr[125] == 0x02) ||
+         (hdr[126] == 'M' && hdr[127] == 'I' && hdr[124] == 0x02 && hdr[125] == 0x00))) {
+        struct stat st;
+        if (fstat(fileno(f), &st) == 0 && st.st_size <= 512) {
+            fclose(f);
+            return wc_fail(WC_EFORMAT, err, errlen, "%s: file: truncated (a MAT v7.3 header and no HDF5 data)", path);
+        }
+        int rc = io_h5_check_tree(path, io_limit_bytes(def, path), err, errlen);
+        if (rc) {
+            fclose(f);
+            return rc;
+        }
+    }
     *mat = Mat_Open(path, MAT_ACC_RDONLY);
     if (!*mat) {
         fclose(f);
@@ -306,8 +282,8 @@ static int open_mat(const char *path, mat_t **mat, char *err, size_t errlen) {
                        path);
     }
     int rc = WC_OK;
-    if (Mat_GetVersion(*mat) == MAT_FT_MAT5) rc = v5_check_complete(f, path, err, errlen);
     fclose(f);
+    if (Mat_GetVersion(*mat) == MAT_FT_MAT5) rc = io_mat5_guard(path, io_limit_bytes(def, path), err, errlen);
     if (rc) {
         Mat_Close(*mat);
         *mat = NULL;
@@ -339,7 +315,7 @@ int io_read_wt2_mat_unlocked(const char *path, const io_read_def *def, io_record
     mat_t *mat = NULL;
     matvar_t *worm = NULL, *info = NULL;
     double *X = NULL, *Y = NULL, *L = NULL;
-    rc = open_mat(path, &mat, err, errlen);
+    rc = open_mat(path, def, &mat, err, errlen);
     if (rc) goto done;
 
     worm = Mat_VarRead(mat, "worm");
@@ -416,6 +392,7 @@ int io_read_wt2_mat_unlocked(const char *path, const io_read_def *def, io_record
     int npts = (int)xr;
     int nf = (int)xc;
     if (def && def->max_frames > 0 && def->max_frames < nf) nf = def->max_frames;
+    if ((rc = io_check_limits(def, path, "worm.posture.skeleton", nf, npts, err, errlen))) goto done;
     if ((rc = io_rec_single(rec, "wt2-mat", nf, npts))) {
         rc = wc_fail(rc, err, errlen, "%s: worm.posture.skeleton: out of memory", path);
         goto done;
@@ -480,9 +457,10 @@ done:
 /* ---- eigenworm amplitudes ---- */
 
 /* Read the basis eigenWorms (nbasis x nangles) from bpath. */
-static int read_basis(const char *bpath, double **E, size_t *nb, size_t *na, char *err, size_t errlen) {
+static int read_basis(const char *bpath, const io_read_def *def, double **E, size_t *nb, size_t *na, char *err,
+                      size_t errlen) {
     mat_t *mat = NULL;
-    int rc = open_mat(bpath, &mat, err, errlen);
+    int rc = open_mat(bpath, def, &mat, err, errlen);
     if (rc) return rc;
     matvar_t *v = Mat_VarRead(mat, "eigenWorms");
     if (!v) {
@@ -526,7 +504,7 @@ int io_read_eigenworm_unlocked(const char *path, const io_read_def *def, io_reco
     matvar_t *ts = NULL;
     double *A = NULL, *E = NULL, *ang = NULL;
     char *bpath = NULL;
-    rc = open_mat(path, &mat, err, errlen);
+    rc = open_mat(path, def, &mat, err, errlen);
     if (rc) goto done;
     ts = Mat_VarRead(mat, "timeSeriesNoNaN");
     if (!ts) {
@@ -571,7 +549,7 @@ int io_read_eigenworm_unlocked(const char *path, const io_read_def *def, io_reco
         goto done;
     }
     size_t nb, na;
-    if ((rc = read_basis(bpath, &E, &nb, &na, err, errlen))) goto done;
+    if ((rc = read_basis(bpath, def, &E, &nb, &na, err, errlen))) goto done;
     if (nm > nb) {
         rc = wc_fail(WC_EFORMAT, err, errlen,
                      "%s: timeSeriesNoNaN: %zu amplitude rows but the basis '%s' has only %zu eigenworms",
@@ -586,6 +564,7 @@ int io_read_eigenworm_unlocked(const char *path, const io_read_def *def, io_reco
     int npts = (int)na + 1;
     int nf = (int)nfr;
     if (def && def->max_frames > 0 && def->max_frames < nf) nf = def->max_frames;
+    if ((rc = io_check_limits(def, path, "timeSeriesNoNaN", nf, npts, err, errlen))) goto done;
     double len = IO_POSTURE_DEFAULT_LENGTH_UM;
     ang = malloc(na * sizeof *ang);
     if (!ang || io_rec_single(rec, "eigenworm", nf, npts) != WC_OK) {

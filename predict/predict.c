@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "predict/predict.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -59,6 +60,17 @@ int predict_track(const char *path, const io_worm *w, const rft_preproc_def *pde
     return WC_OK;
 }
 
+rft_preproc_def predict_preproc_def(const io_read_def *read, double max_gap_s) {
+    rft_preproc_def pd = rft_preproc_default_def();
+    pd.max_gap_s = max_gap_s;
+    /* the reader's limits bound the frame grid too (0 bytes: automatic, from the skeletons read) */
+    if (read) {
+        pd.limit_frames = read->limit_frames > INT_MAX ? INT_MAX : (int)read->limit_frames;
+        pd.limit_bytes = read->limit_bytes;
+    }
+    return pd;
+}
+
 predict_def predict_default_def(void) {
     predict_def d;
     memset(&d, 0, sizeof d);
@@ -102,8 +114,7 @@ int predict_file(const char *path, const predict_def *def, predict_result *r, ch
     r->fitted = d.rft.model == RFT_MODEL_LINEAR ? d.rft.fit_ratio : d.rft.fit_phi;
     r->body_frame = d.rft.body_frame >= 0 ? d.rft.body_frame : (w->posture_only ? 1 : 0);
     double t0 = wc_now();
-    rft_preproc_def pd = rft_preproc_default_def();
-    pd.max_gap_s = d.max_gap_s;
+    rft_preproc_def pd = predict_preproc_def(&d.read, d.max_gap_s);
     rc = predict_track(path, w, &pd, &r->track, err, errlen);
     char rerr[512] = "";
     if (rc == 0 && (rc = rft_predict(&r->track, &d.rft, w->posture_only, &r->pred, rerr, sizeof rerr)) != WC_OK)

@@ -44,6 +44,10 @@ int predict_read(const char *path, const io_read_def *def, io_recording *rec, ch
 int predict_track(const char *path, const io_worm *w, const rft_preproc_def *pd, rft_track *tr, char *err,
                   size_t errlen);
 
+/* The preprocessing def of a pipeline: gaps over max_gap_s split, and read's frame and memory
+ * limits (io_read_def.limit_frames / limit_bytes) bound the frame grid as well. */
+rft_preproc_def predict_preproc_def(const io_read_def *read, double max_gap_s);
+
 typedef struct predict_def {
     io_read_def read;          /* which worm (NULL: the first with skeletons), frames, basis */
     double max_gap_s;          /* gaps without skeletons longer than this split the recording into
