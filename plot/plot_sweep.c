@@ -4,9 +4,10 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include <cairo.h>
+#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
 
 #include "sim/sim.h"
 
@@ -101,6 +102,12 @@ static void draw_axes(cairo_t *cr, const axes *a, const char *xlabel, const char
 
 /* A white W x H page with a bold title (font size, baseline offset), ready for normal text. */
 static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf) {
+    char lerr[512];
+    if (!plot_cairo_ready && plot_cairo_load(lerr, sizeof lerr)) {
+        /* only a figure without its gate gets here (the gate returns the error to the caller) */
+        fprintf(stderr, "wormcrawl: %s\n", lerr);
+        exit(EXIT_FAILURE);
+    }
     *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     cairo_t *cr = cairo_create(*sf);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -291,6 +298,7 @@ static void sweep_panel(cairo_t *cr, double bx0, double by0, double bx1, double 
 
 int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s, int gait,
                    const plot_gait_ref *ref, const char *title, FILE *f, char *err, size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = gait ? 1500 : 800, H = 900;
     double kmin = INFINITY, kmax = -INFINITY;
     for (int i = 0; i < ns; i++)
@@ -325,6 +333,7 @@ static void strain_label(const plot_strain_bar *b, char *lab, size_t n) {
 
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     int W = 120 + 28 * (nb > 8 ? nb : 8);
     double bottom = 60; /* below the axes: the rotated labels' height */
     {
@@ -416,6 +425,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
 }
 
 int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *f, char *err, size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 480;
     double lo = INFINITY, hi = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
     for (int i = 0; i < n; i++) {
@@ -466,6 +476,7 @@ int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *
 
 int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE *f, char *err,
                        size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 560;
     const double kcap = 1e4; /* diverged fits (K >= 1e4) are drawn at the right edge */
     double kmin = INFINITY, kmax = -INFINITY, lo = INFINITY, hi = -INFINITY;
@@ -533,6 +544,7 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
 int plot_gait_png(const plot_gait_point *sim, int n, const plot_gait_point *ref, int nref,
                   const char *ref_label, double band, const char *title, FILE *f, char *err,
                   size_t errlen) {
+    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 1200, H = 460;
     cairo_surface_t *sf;
     cairo_t *cr = page(W, H, title, 15, 12, &sf);
