@@ -2,7 +2,6 @@
  * to a recording's postures (the pipeline is calibrate_fit, calibrate/calibrate.c), write the scene
  * and print how the fitted simulation's gait compares with the recording's. */
 #define _POSIX_C_SOURCE 200809L
-#include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -67,87 +66,6 @@ static const cli_cmd k_cmd = {
     "1 unreadable input, nothing to fit or the scene could not be written, 2 bad usage.\n",
     1, 1, "no RECORDING given", "more than one recording given ('%s')"};
 
-static void row(FILE *f, const char *name, double rec, double sim, const char *fmt) {
-    char a[32], b[32], q[32];
-    snprintf(a, sizeof a, isfinite(rec) ? fmt : "-", rec);
-    snprintf(b, sizeof b, isfinite(sim) ? fmt : "-", sim);
-    snprintf(q, sizeof q, isfinite(rec) && isfinite(sim) && rec != 0 ? "%+.1f %%" : "-", 100 * (sim / rec - 1));
-    fprintf(f, "  %-34s %12s %12s %10s\n", name, a, b, q);
-}
-
-static void report_text(FILE *f, const calibrate_gait *t, const calibrate_result *r, const calibrate_match *m) {
-    const sim_kinematics *a = &t->kin, *b = &r->sim.kin;
-    fprintf(f, "calibrate: %s (worm %s): %s after %d simulation%s (largest difference %.2f %%)\n", t->file, t->worm,
-            r->converged ? "converged" : "stopped short of the tolerance", r->iterations,
-            r->iterations == 1 ? "" : "s", 100 * r->max_rel_error);
-    fprintf(f, "  drive: %s wave, %.4g Hz, wavelength %.4g L, %.4g /L at the head, tail ratio %.3g\n",
-            r->direction < 0 ? "reversal (tail -> head)" : "forward (head -> tail)", r->frequency_hz, r->wavelength_L,
-            r->amplitude_per_L, r->tail_ratio);
-    fprintf(f, "  %-34s %12s %12s %10s\n", "measure", "recording", "simulated", "sim/rec");
-    row(f, "frequency_hz (fitted)", a->frequency_hz, b->frequency_hz, "%.4g");
-    row(f, "wavelength_body_lengths (fitted)", a->wavelength_body_lengths, b->wavelength_body_lengths, "%.4g");
-    row(f, "head_amplitude_per_L (fitted)", t->amp_head_per_L, r->sim.amp_head_per_L, "%.4g");
-    row(f, "tail_amplitude_per_L (fitted)", t->amp_tail_per_L, r->sim.amp_tail_per_L, "%.4g");
-    row(f, "mean_amplitude_per_L", t->amp_mean_per_L, r->sim.amp_mean_per_L, "%.4g");
-    row(f, "curvature_amplitude_per_L", a->curvature_amplitude_per_L, b->curvature_amplitude_per_L, "%.4g");
-    row(f, "mean_speed_um_s", a->mean_speed_um_s, b->mean_speed_um_s, "%.4g");
-    row(f, "slip", a->slip, b->slip, "%.4g");
-    if (m->kymo_ok)
-        fprintf(f, "  kymogram correlation %.3f (lag %.3g s, overlap %.3g s; RMS curvature difference %.3g /L)\n",
-                m->kymo.correlation, m->kymo.lag_s, m->kymo.overlap_s, m->kymo.rms_diff_per_L);
-    if (m->eigen_ok)
-        for (int k = 0; k < CALIBRATE_NEIGEN; k++)
-            fprintf(f, "  eigenworm a%d: recording median %+.3f (5-95 %% %+.3f..%+.3f), simulated %+.3f (%+.3f..%+.3f), KS %.3f\n",
-                    k + 1, m->a[k].p50, m->a[k].p05, m->a[k].p95, m->b[k].p50, m->b[k].p05, m->b[k].p95, m->ks[k]);
-    else
-        fprintf(f, "  eigenworm distributions: SKIP: no eigenworm basis (--basis eigenWorms.mat)\n");
-}
-
-static void report_json(FILE *f, const calibrate_gait *t, const calibrate_result *r, const calibrate_match *m,
-                        const char *scene_out) {
-    wc_json j;
-    wc_json_begin(&j, wc_write_stdio, f);
-    wc_json_obj(&j);
-    wc_json_kstr(&j, "recording", t->file);
-    wc_json_kstr(&j, "worm", t->worm);
-    wc_json_kstr(&j, "scene", scene_out);
-    wc_json_kbool(&j, "converged", r->converged);
-    wc_json_kint(&j, "iterations", r->iterations);
-    wc_json_knum(&j, "max_rel_error", r->max_rel_error);
-    wc_json_kstr(&j, "direction", r->direction < 0 ? "reversal" : "forward");
-    wc_json_knum(&j, "frequency_hz", r->frequency_hz);
-    wc_json_knum(&j, "wavelength_L", r->wavelength_L);
-    wc_json_knum(&j, "amplitude_per_L", r->amplitude_per_L);
-    wc_json_knum(&j, "tail_ratio", r->tail_ratio);
-    const calibrate_gait *g[2] = {t, &r->sim};
-    const char *names[2] = {"recorded", "simulated"};
-    for (int i = 0; i < 2; i++) {
-        wc_json_key(&j, names[i]);
-        wc_json_obj(&j);
-        wc_json_knum(&j, "frequency_hz", g[i]->kin.frequency_hz);
-        wc_json_knum(&j, "wavelength_body_lengths", g[i]->kin.wavelength_body_lengths);
-        wc_json_knum(&j, "head_amplitude_per_L", g[i]->amp_head_per_L);
-        wc_json_knum(&j, "tail_amplitude_per_L", g[i]->amp_tail_per_L);
-        wc_json_knum(&j, "mean_amplitude_per_L", g[i]->amp_mean_per_L);
-        wc_json_knum(&j, "curvature_amplitude_per_L", g[i]->kin.curvature_amplitude_per_L);
-        wc_json_knum(&j, "mean_speed_um_s", g[i]->kin.mean_speed_um_s);
-        wc_json_knum(&j, "slip", g[i]->kin.slip);
-        wc_json_obj_end(&j);
-    }
-    wc_json_knum(&j, "kymogram_correlation", m->kymo_ok ? m->kymo.correlation : NAN);
-    wc_json_key(&j, "eigenworm_ks");
-    if (m->eigen_ok) {
-        wc_json_arr(&j);
-        for (int k = 0; k < CALIBRATE_NEIGEN; k++) wc_json_num(&j, m->ks[k]);
-        wc_json_arr_end(&j);
-    } else {
-        wc_json_null(&j);
-    }
-    wc_json_obj_end(&j);
-    wc_json_end(&j);
-    fputc('\n', f);
-}
-
 int cmd_calibrate(int argc, char **argv) {
     calibrate_opts o;
     memset(&o, 0, sizeof o);
@@ -181,9 +99,6 @@ int cmd_calibrate(int argc, char **argv) {
         else scene_default(base);
         if (!base || scene_load(o.base, base, err, sizeof err) != WC_OK) status = CLI_EXIT_RUNTIME;
     }
-    if (status == CLI_EXIT_OK &&
-        calibrate_measure_file(input, &rd, have_basis ? &basis : NULL, &target, err, sizeof err) != WC_OK)
-        status = CLI_EXIT_RUNTIME;
     if (status == CLI_EXIT_OK) {
         calibrate_def d = calibrate_default_def();
         d.base = base;
@@ -192,20 +107,13 @@ int cmd_calibrate(int argc, char **argv) {
         if (o.tolerance > 0) d.tolerance = o.tolerance;
         d.seconds = o.seconds;
         d.duration_s = o.duration;
-        if (calibrate_fit(&target, &d, &res, err, sizeof err) != WC_OK) status = CLI_EXIT_RUNTIME;
+        char note[1100];
+        if (calibrate_file(input, &rd, have_basis ? &basis : NULL, &d, &target, &res, &match, note, sizeof note, err,
+                           sizeof err) != WC_OK)
+            status = CLI_EXIT_RUNTIME;
+        else if (note[0])
+            fprintf(stderr, "wormcrawl calibrate: %s\n", note);
     }
-    if (status == CLI_EXIT_OK && have_basis) {
-        /* the fitted scene's gait again, with the eigenworm amplitudes, for the distributions */
-        calibrate_gait sim;
-        char why[1024] = "";
-        if (calibrate_gait_of_scene(&res.sc, &basis, &sim, why, sizeof why) == WC_OK) {
-            calibrate_gait_free(&res.sim);
-            res.sim = sim;
-        } else {
-            fprintf(stderr, "wormcrawl calibrate: eigenworm distributions: %s\n", why);
-        }
-    }
-    if (status == CLI_EXIT_OK) calibrate_compare(&target, &res.sim, &match, NULL, 0);
     if (status == CLI_EXIT_OK) {
         if (o.out) {
             wc_txn *t = wc_txn_begin();
@@ -226,8 +134,8 @@ int cmd_calibrate(int argc, char **argv) {
     }
     if (status == CLI_EXIT_OK && !o.quiet) {
         FILE *rf = o.out ? stdout : stderr;
-        if (o.json) report_json(rf, &target, &res, &match, o.out);
-        else report_text(rf, &target, &res, &match);
+        if (o.json) calibrate_report_json(rf, &target, &res, &match, o.out);
+        else calibrate_report_text(rf, &target, &res, &match);
     }
     if (status != CLI_EXIT_OK && err[0]) fprintf(stderr, "wormcrawl calibrate: %s\n", err);
     calibrate_result_free(&res);

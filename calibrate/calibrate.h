@@ -27,6 +27,7 @@
 #define WORMCRAWL_CALIBRATE_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "base/base.h"
 #include "io/io.h"
@@ -129,6 +130,25 @@ typedef struct calibrate_result {
 int calibrate_fit(const calibrate_gait *target, const calibrate_def *def, calibrate_result *out, char *err,
                   size_t errlen);
 void calibrate_result_free(calibrate_result *r);
+
+/* The pipeline of `wormcrawl calibrate` (calibrate_run.c): the gait of path (rd: which worm,
+ * frames, calibration; basis NULL: no eigenworm amplitudes) into target, def's scene fitted to it
+ * into res (calibrate_fit), the fitted scene's gait measured again with basis's eigenworms, and
+ * the two gaits compared into m. target and res are to be freed whatever the outcome. note
+ * (may be NULL) gets "eigenworm distributions: why" when that second measurement failed (the
+ * fit stands; the match then has no eigenworm distributions), else "". */
+int calibrate_file(const char *path, const io_read_def *rd, const calibrate_basis *basis, const calibrate_def *def,
+                   calibrate_gait *target, calibrate_result *res, calibrate_match *m, char *note, size_t notelen,
+                   char *err, size_t errlen);
+
+/* The report of a fit of target (res) and of the match of its simulated gait (m) into f: a
+ * table of the measures, recording against simulation, with the kymogram correlation and the
+ * eigenworm distributions. _json: the same as one JSON object and a newline;
+ * scene_out names the scene written (NULL: null, it went to stdout). */
+void calibrate_report_text(FILE *f, const calibrate_gait *target, const calibrate_result *res,
+                           const calibrate_match *m);
+void calibrate_report_json(FILE *f, const calibrate_gait *target, const calibrate_result *res,
+                           const calibrate_match *m, const char *scene_out);
 
 #ifdef __cplusplus
 }

@@ -10,15 +10,19 @@
  *                   fitted): the pipeline of `wormcrawl predict`
  *   predict_figure  the Fig.-2-style figure of a prediction (plot/): the observed path and the
  *                   predictions at the result's parameters, at K = 7 and at no slip
+ *   predict_result_write_json / _summary  a prediction's report: the object of `predict --json`
+ *                   (into a wc_json writer) and the short text summary (predict_out.c)
  *   predict_windows K (and its 95 % interval) in sliding windows of a predicted track, for
- *                   recordings whose behaviour changes; predict_windows_csv / _plot write them
+ *                   recordings whose behaviour changes; predict_windows_csv / _plot write them,
+ *                   predict_windows_write both as files of a transaction
  *   predict_fit_file  the drag-ratio fits of every worm of one file, a row each (never fails as
  *                   a whole: a problem becomes that row's error): one task of `wormcrawl fit`
  *   predict_fit_csv   those rows as the CSV lines of the fit table
  *
  * Plain structs in, caller-owned results out; errors are WC_OK or a negative WC_E* status
  * (base/base.h: the reader's or the solver's own, passed on) with one line "FILE: worm ID: what
- * is wrong" in err. Nothing here prints or exits.
+ * is wrong" in err. Nothing here exits; only the report and output writers write, to the
+ * writer or FILE given.
  */
 #ifndef WORMCRAWL_PREDICT_H
 #define WORMCRAWL_PREDICT_H
@@ -85,6 +89,29 @@ int predict_figure(const predict_result *r, const char *path, int width, int hei
 /* The path as CSV: frame,t_s,obs_x_um,obs_y_um,pred_x_um,pred_y_um (empty = NaN). 0 or -1. */
 int predict_write_csv(const rft_prediction *p, FILE *f);
 
+/* ---- a prediction's report (predict_out.c) ---------------------------------------------------- */
+
+/* The noise-robust estimator's answer and diagnostics (rft_fit_linear_robust_ex over r->track). */
+typedef struct predict_robust {
+    rft_fit_result res;
+    rft_robust_info info;
+} predict_robust;
+
+/* What a report names besides the result itself. */
+typedef struct predict_report {
+    const char *path;             /* the file r was read from */
+    double agar_pct;              /* power law: the agar % its coefficients are for */
+    const predict_robust *robust; /* NULL: not computed (no ratio_robust* keys) */
+    const char *plot;             /* summary: the figure written, or NULL */
+} predict_report;
+
+/* r as one JSON object into g (the keys listed by `wormcrawl predict --help` under --json, in
+ * that order). 0, or -1 when g has failed. */
+int predict_result_write_json(const predict_result *r, const predict_report *rep, wc_json *g);
+/* r's short text summary (file, worm, frames; the model's parameter and how it was found; its
+ * interval; the robust K; path lengths; time taken) into f. 0, or -1 on a write error. */
+int predict_result_write_summary(const predict_result *r, const predict_report *rep, FILE *f);
+
 /* ---- K in sliding windows ---------------------------------------------------------------------- */
 
 /* rft_fit_windows over r's track (def NULL: rft_window_default_def()); *rows malloc'd. path names
@@ -96,6 +123,11 @@ int predict_windows(const predict_result *r, const char *path, const rft_window_
 int predict_windows_csv(const rft_window_row *rows, int n, FILE *f);
 /* The windows' K and intervals against time (plot_window_png) as PNG into f. 0 or -1 with err. */
 int predict_windows_plot(const rft_window_row *rows, int n, const char *title, FILE *f, char *err, size_t errlen);
+/* predict_windows over r (def NULL: defaults), then the table as CSV into csv ("-": stdout,
+ * written directly; NULL: none) and the plot (titled by path's base name) into plot (NULL: none),
+ * each added to txn (the caller commits it with its other outputs). WC_OK, or a status with err. */
+int predict_windows_write(const predict_result *r, const char *path, const rft_window_def *def, const char *csv,
+                          const char *plot, wc_txn *txn, char *err, size_t errlen);
 
 /* ---- fitting many files ----------------------------------------------------------------------- */
 

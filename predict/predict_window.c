@@ -55,3 +55,29 @@ int predict_windows_plot(const rft_window_row *r, int n, const char *title, FILE
     free(pp);
     return rc;
 }
+
+int predict_windows_write(const predict_result *r, const char *path, const rft_window_def *def, const char *csv,
+                          const char *plot, wc_txn *txn, char *err, size_t errlen) {
+    rft_window_def wd = def ? *def : rft_window_default_def();
+    rft_window_row *wr = NULL;
+    int nw = 0;
+    int rc = predict_windows(r, path, &wd, &wr, &nw, err, errlen);
+    if (rc != WC_OK) return rc;
+    FILE *f = NULL;
+    if (csv && strcmp(csv, "-") == 0) {
+        if (predict_windows_csv(wr, nw, stdout) != 0) rc = wc_fail(WC_EWRITE, err, errlen, "stdout: write failed");
+    } else if (csv) {
+        if ((rc = wc_txn_file(txn, csv, &f, err, errlen)) == WC_OK && predict_windows_csv(wr, nw, f) != 0)
+            rc = wc_fail(WC_EWRITE, err, errlen, "%s: write failed", csv);
+    }
+    if (rc == WC_OK && plot) {
+        char title[600], perr[256];
+        snprintf(title, sizeof title, "%s: K in %g s windows%s", wc_path_base(path), wd.window_s,
+                 wd.robust ? " (robust estimator)" : "");
+        if ((rc = wc_txn_file(txn, plot, &f, err, errlen)) == WC_OK &&
+            predict_windows_plot(wr, nw, title, f, perr, sizeof perr) != 0)
+            rc = wc_fail(WC_EWRITE, err, errlen, "%s: %s", plot, perr);
+    }
+    free(wr);
+    return rc;
+}
