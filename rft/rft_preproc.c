@@ -2,7 +2,15 @@
  * trailing frames without a skeleton, resample each skeleton uniformly in arclength (PCHIP),
  * normalise by the mean length, fill missing frames by linear interpolation in time.
  * Extension over the reference: runs of missing frames longer than max_gap_s split the recording
- * into segments instead of being bridged. */
+ * into segments instead of being bridged.
+ *
+ * rft_preprocess runs in stages over one pp_work record, each a function of its own:
+ * pp_find_frames (which frames have a complete skeleton), pp_frame_interval (dt from fps or the
+ * median time step), pp_grid_slots (each good frame's slot on the uniform grid), pp_split_segments
+ * (the split at long gaps, short runs dropped), pp_check_limits (frame and memory limits, before
+ * anything grid-sized is allocated), pp_alloc_track (the segments' storage, owned by the track from
+ * then on), pp_resample (PCHIP into the slots, the mean length over every good frame), pp_normalise
+ * and pp_fill_gaps. A failing stage leaves the track zeroed. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -160,11 +168,6 @@ static int cmp_double(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-#define ERR(...)                                               \
-    do {                                                       \
-        if (err && errlen) snprintf(err, errlen, __VA_ARGS__); \
-    } while (0)
-
 /* Length of a polyline as rft_resample_pchip measures it (the same sum in the same order), or
  * -1 when it has no length: for frames that are counted but not resampled. */
 static double polyline_length(const double *x, const double *y, int n) {
@@ -183,61 +186,80 @@ static double polyline_length(const double *x, const double *y, int n) {
 /* Bytes the preprocessing grid needs per frame: X, Y at m points, t, filled flag. */
 static double grid_frame_bytes(int m) { return 2.0 * sizeof(double) * m + sizeof(double) + 1.0; }
 
-int rft_preprocess(const double *t, double fps, const double *x, const double *y, int nframes,
-                   int npts_in, const rft_preproc_def *def, rft_track *out, char *err,
-                   size_t errlen) {
-    rft_preproc_def dd = rft_preproc_default_def();
-    if (!def) def = &dd;
-    memset(out, 0, sizeof *out);
-    if (!x || !y || nframes < 1) {
-        return wc_fail(WC_EARG, err, errlen, "no frames");
-    }
-    if (npts_in < 3) {
-        return wc_fail(WC_EARG, err, errlen, "%d point%s per frame: a skeleton needs at least 3", npts_in, npts_in == 1 ? "" : "s");
-    }
-    const int m = def->npts;
-    if (m < 3) {
-        return wc_fail(WC_EARG, err, errlen, "resampling to %d points: need at least 3", m);
-    }
-    /* first and last frames with a skeleton */
-    int f0 = -1, f1 = -1, ngood = 0;
-    unsigned char *ok = malloc((size_t)nframes);
-    if (!ok) return WC_ENOMEM;
-    for (int f = 0; f < nframes; f++) {
-        ok[f] = (unsigned char)frame_ok(x + (size_t)f * npts_in, y + (size_t)f * npts_in, npts_in);
-        if (ok[f]) {
-            if (f0 < 0) f0 = f;
-            f1 = f;
-            ngood++;
+/* The stages of rft_preprocess share one work record: the inputs, what each stage finds, and
+ * the arrays it allocates (freed by pp_work_free; the storage goes to the track once made). */
+typedef struct pp_work {
+    const double *t, *x, *y;
+    int nframes, npts_in, m;
+    const rft_preproc_def *def;
+    char *err;
+    size_t errlen;
+    unsigned char *ok; /* [nframes] 1 = frame has a complete skeleton */
+    int f0, f1, ngood; /* first and last such frame, and how many */
+    double dt, tbase;  /* grid step and the time of its slot 0 */
+    int *gfr, *gsl;    /* [ngood] frame index of the k-th good frame, its slot on the grid */
+    int ng;            /* good frames placed on the grid */
+    long last;         /* slot of the last one */
+    int *sk0, *sk1;    /* [ngood] segment j holds good frames sk0[j]..sk1[j] */
+    int nseg, ndropped;
+    double total;       /* grid frames the kept segments hold */
+    unsigned char *have; /* [total] 1 = slot holds a resampled skeleton */
+    double lensum;      /* sum of the good frames' lengths */
+    int nlen;
+} pp_work;
+
+#define ERR(...)                                                            \
+    do {                                                                    \
+        if (w->err && w->errlen) snprintf(w->err, w->errlen, __VA_ARGS__); \
+    } while (0)
+
+static void pp_work_free(pp_work *w) {
+    free(w->ok);
+    free(w->gfr);
+    free(w->gsl);
+    free(w->sk0);
+    free(w->sk1);
+    free(w->have);
+}
+
+/* Which frames have a complete skeleton; the first and last of them. */
+static int pp_find_frames(pp_work *w) {
+    w->f0 = w->f1 = -1;
+    w->ngood = 0;
+    w->ok = malloc((size_t)w->nframes);
+    if (!w->ok) return WC_ENOMEM;
+    for (int f = 0; f < w->nframes; f++) {
+        const size_t o = (size_t)f * w->npts_in;
+        w->ok[f] = (unsigned char)frame_ok(w->x + o, w->y + o, w->npts_in);
+        if (w->ok[f]) {
+            if (w->f0 < 0) w->f0 = f;
+            w->f1 = f;
+            w->ngood++;
         }
     }
-    if (ngood == 0) {
-        free(ok);
-        return wc_fail(WC_EVALUE, err, errlen, "no frame has a complete skeleton");
-    }
-    /* frame interval */
+    if (w->ngood == 0) return wc_fail(WC_EVALUE, w->err, w->errlen, "no frame has a complete skeleton");
+    return WC_OK;
+}
+
+/* Frame interval: 1/fps when given, else the median over the good frames of the time step per
+ * frame index (1 without times). Times must be finite and increasing. */
+static int pp_frame_interval(pp_work *w, double fps) {
+    const double *t = w->t;
     double dt;
     if (t) {
-        for (int f = f0; f <= f1; f++)
-            if (!isfinite(t[f])) {
-                free(ok);
-                return wc_fail(WC_EVALUE, err, errlen, "frame %d: time is not finite", f);
-            }
+        for (int f = w->f0; f <= w->f1; f++)
+            if (!isfinite(t[f])) return wc_fail(WC_EVALUE, w->err, w->errlen, "frame %d: time is not finite", f);
         int nd = 0;
-        double *diffs = malloc(sizeof(double) * (size_t)(ngood > 1 ? ngood : 1));
-        if (!diffs) {
-            free(ok);
-            return WC_ENOMEM;
-        }
+        double *diffs = malloc(sizeof(double) * (size_t)(w->ngood > 1 ? w->ngood : 1));
+        if (!diffs) return WC_ENOMEM;
         int prev = -1;
-        for (int f = f0; f <= f1; f++) {
-            if (!ok[f]) continue;
+        for (int f = w->f0; f <= w->f1; f++) {
+            if (!w->ok[f]) continue;
             if (prev >= 0) {
                 double d = t[f] - t[prev];
                 if (!(d > 0)) {
                     free(diffs);
-                    free(ok);
-                    return wc_fail(WC_EVALUE, err, errlen, "frame %d: time %.9g s is not after the previous frame's %.9g s", f, t[f], t[prev]);
+                    return wc_fail(WC_EVALUE, w->err, w->errlen, "frame %d: time %.9g s is not after the previous frame's %.9g s", f, t[f], t[prev]);
                 }
                 diffs[nd++] = (t[f] - t[prev]) / (f - prev);
             }
@@ -254,204 +276,249 @@ int rft_preprocess(const double *t, double fps, const double *x, const double *y
     }
     if (!(dt > 0) || !isfinite(dt)) {
         ERR("frame interval %g s is not a positive number", dt);
-        free(ok);
         return WC_EVALUE;
     }
-    /* The good frames' slots on a uniform grid of step dt. Only the slots inside segments get
-     * storage: a long gap splits the recording before anything is allocated for it (a 6-frame
-     * file with a 1e5 s gap once asked for a 2.3 GB grid). */
-    double tbase = t ? t[f0] : f0 * dt;
-    int *gfr = malloc(sizeof(int) * (size_t)ngood); /* frame index of the k-th good frame */
-    int *gsl = malloc(sizeof(int) * (size_t)ngood); /* its slot on the grid */
-    if (!gfr || !gsl) {
-        free(ok); free(gfr); free(gsl);
-        return WC_ENOMEM;
-    }
-    int ng = 0;
-    long last = -1;
-    for (int f = f0; f <= f1; f++) {
-        if (!ok[f]) continue;
-        double gd = t ? nearbyint((t[f] - tbase) / dt) : (double)(f - f0);
+    w->dt = dt;
+    w->tbase = t ? t[w->f0] : w->f0 * dt;
+    return WC_OK;
+}
+
+/* The good frames' slots on the uniform grid of step dt, strictly increasing. */
+static int pp_grid_slots(pp_work *w) {
+    const double *t = w->t;
+    const double dt = w->dt;
+    w->gfr = malloc(sizeof(int) * (size_t)w->ngood);
+    w->gsl = malloc(sizeof(int) * (size_t)w->ngood);
+    if (!w->gfr || !w->gsl) return WC_ENOMEM;
+    w->ng = 0;
+    w->last = -1;
+    for (int f = w->f0; f <= w->f1; f++) {
+        if (!w->ok[f]) continue;
+        double gd = t ? nearbyint((t[f] - w->tbase) / dt) : (double)(f - w->f0);
         if (!(gd <= (double)(INT32_MAX / 2))) {
             ERR("frame %d: time %.9g s is too far from the first frame (%.3g frames of %.6g s)", f,
                 t ? t[f] : f * dt, gd, dt);
-            free(ok); free(gfr); free(gsl);
             return WC_EVALUE;
         }
         long g = (long)gd;
-        if (g <= last) {
+        if (g <= w->last) {
             ERR("frame %d: time %.9g s falls on the same %.6g s frame slot as an earlier frame", f,
                 t ? t[f] : f * dt, dt);
-            free(ok); free(gfr); free(gsl);
             return WC_EVALUE;
         }
-        gfr[ng] = f;
-        gsl[ng] = (int)g;
-        ng++;
-        last = g;
+        w->gfr[w->ng] = f;
+        w->gsl[w->ng] = (int)g;
+        w->ng++;
+        w->last = g;
     }
-    free(ok);
-    const int ngrid = (int)last + 1;
-    /* Segments: runs of good frames whose missing runs are short. Segment j holds good frames
-     * [sk0[j], sk1[j]] (indices into gfr/gsl) and the grid slots between them. */
-    int *sk0 = malloc(sizeof(int) * (size_t)ngood), *sk1 = malloc(sizeof(int) * (size_t)ngood);
-    if (!sk0 || !sk1) {
-        free(gfr); free(gsl); free(sk0); free(sk1);
-        return WC_ENOMEM;
-    }
-    int nseg = 0, ndropped = 0;
-    double total = 0; /* grid frames the kept segments hold */
-    for (int k = 0; k < ng;) {
+    return WC_OK;
+}
+
+/* Segments: runs of good frames whose missing runs are at most max_gap_s; runs shorter than
+ * min_frames (or 2) are dropped, and so are the missing frames after a kept segment. */
+static int pp_split_segments(pp_work *w) {
+    const int *gsl = w->gsl;
+    const rft_preproc_def *def = w->def;
+    w->sk0 = malloc(sizeof(int) * (size_t)w->ngood);
+    w->sk1 = malloc(sizeof(int) * (size_t)w->ngood);
+    if (!w->sk0 || !w->sk1) return WC_ENOMEM;
+    w->nseg = w->ndropped = 0;
+    w->total = 0;
+    for (int k = 0; k < w->ng;) {
         int k1 = k;
-        while (k1 + 1 < ng && (double)(gsl[k1 + 1] - gsl[k1]) * dt <= def->max_gap_s + 1e-9 * dt) k1++;
+        while (k1 + 1 < w->ng && (double)(gsl[k1 + 1] - gsl[k1]) * w->dt <= def->max_gap_s + 1e-9 * w->dt) k1++;
         int n = gsl[k1] - gsl[k] + 1;
         if (n < def->min_frames || n < 2) {
-            ndropped += n;
+            w->ndropped += n;
         } else {
-            sk0[nseg] = k;
-            sk1[nseg] = k1;
-            nseg++;
-            total += n;
+            w->sk0[w->nseg] = k;
+            w->sk1[w->nseg] = k1;
+            w->nseg++;
+            w->total += n;
             /* missing frames between this segment and the next good frame */
-            if (k1 + 1 < ng) ndropped += gsl[k1 + 1] - gsl[k1] - 1;
+            if (k1 + 1 < w->ng) w->ndropped += gsl[k1 + 1] - gsl[k1] - 1;
         }
         k = k1 + 1;
     }
-    if (nseg == 0) {
-        free(gfr); free(gsl); free(sk0); free(sk1);
+    if (w->nseg == 0) {
         ERR("no stretch of at least %d consecutive frames with skeletons", def->min_frames < 2 ? 2 : def->min_frames);
         return WC_EVALUE;
     }
-    /* limits, before the grid is allocated */
-    double in_bytes = 2.0 * sizeof(double) * (double)nframes * npts_in;
+    return WC_OK;
+}
+
+/* The frame and memory limits, checked before the grid is allocated. */
+static int pp_check_limits(const pp_work *w) {
+    const rft_preproc_def *def = w->def;
+    double in_bytes = 2.0 * sizeof(double) * (double)w->nframes * w->npts_in;
     double budget = def->limit_bytes > 0 ? (double)def->limit_bytes : RFT_AUTO_LIMIT_BYTES(in_bytes);
-    double need = total * grid_frame_bytes(m);
-    if (def->limit_frames > 0 && total > (double)def->limit_frames) {
-        ERR("%.0f frames on the %.6g s frame grid (%d with a skeleton) exceed the frame limit of %d", total, dt,
-            ngood, def->limit_frames);
-        free(gfr); free(gsl); free(sk0); free(sk1);
+    double need = w->total * grid_frame_bytes(w->m);
+    if (def->limit_frames > 0 && w->total > (double)def->limit_frames) {
+        ERR("%.0f frames on the %.6g s frame grid (%d with a skeleton) exceed the frame limit of %d", w->total, w->dt,
+            w->ngood, def->limit_frames);
         return WC_ELIMIT;
     }
-    if (need > budget || total > (double)INT32_MAX / m) {
+    if (need > budget || w->total > (double)INT32_MAX / w->m) {
         ERR("%.0f frames on the %.6g s frame grid (%d with a skeleton) need %.3g MB, over the memory limit of "
-            "%.3g MB", total, dt, ngood, need / 1e6, budget / 1e6);
-        free(gfr); free(gsl); free(sk0); free(sk1);
+            "%.3g MB", w->total, w->dt, w->ngood, need / 1e6, budget / 1e6);
         return WC_ELIMIT;
     }
-    const size_t T = (size_t)total;
-    double *GX = malloc(sizeof(double) * T * m);
-    double *GY = malloc(sizeof(double) * T * m);
-    unsigned char *have = calloc(T, 1);
-    double *gt = malloc(sizeof(double) * T);
-    unsigned char *filled = calloc(T, 1);
-    out->seg = calloc((size_t)nseg, sizeof(rft_segment));
-    if (!GX || !GY || !have || !gt || !filled || !out->seg) {
-        free(gfr); free(gsl); free(sk0); free(sk1);
-        free(GX); free(GY); free(have); free(gt); free(filled); free(out->seg);
-        out->seg = NULL;
+    return WC_OK;
+}
+
+/* The kept segments' storage, handed to the track at once (rft_track_free frees it on any later
+ * failure), and each segment's place and grid times in it. */
+static int pp_alloc_track(pp_work *w, rft_track *out) {
+    const size_t T = (size_t)w->total;
+    const int m = w->m;
+    out->store_x = malloc(sizeof(double) * T * m);
+    out->store_y = malloc(sizeof(double) * T * m);
+    out->store_t = malloc(sizeof(double) * T);
+    out->store_filled = calloc(T, 1);
+    out->seg = calloc((size_t)w->nseg, sizeof(rft_segment));
+    w->have = calloc(T, 1);
+    if (!out->store_x || !out->store_y || !w->have || !out->store_t || !out->store_filled || !out->seg)
         return WC_ENOMEM;
-    }
-    /* segment layout in the storage */
+    out->nseg = w->nseg;
     size_t base = 0;
-    for (int j = 0; j < nseg; j++) {
-        int s0 = gsl[sk0[j]], n = gsl[sk1[j]] - s0 + 1;
+    for (int j = 0; j < w->nseg; j++) {
+        int s0 = w->gsl[w->sk0[j]], n = w->gsl[w->sk1[j]] - s0 + 1;
         rft_segment *s = &out->seg[j];
         s->nframes = n;
         s->first = s0;
-        s->t = gt + base;
-        s->X = GX + base * m;
-        s->Y = GY + base * m;
-        s->filled = filled + base;
-        for (int i = 0; i < n; i++) s->t[i] = tbase + (s0 + i) * dt;
+        s->t = out->store_t + base;
+        s->X = out->store_x + base * m;
+        s->Y = out->store_y + base * m;
+        s->filled = out->store_filled + base;
+        for (int i = 0; i < n; i++) s->t[i] = w->tbase + (s0 + i) * w->dt;
         base += (size_t)n;
     }
-    /* resample every good frame of a kept segment into its slot; the mean length is over every
-     * good frame, in frame order, dropped segments included (as the reference, which drops
-     * nothing) */
-    double lensum = 0.0;
-    int nlen = 0, rc = WC_OK;
-    for (int k = 0, j = 0; k < ng; k++) {
-        while (j < nseg && sk1[j] < k) j++;
-        int f = gfr[k];
-        const double *fx = x + (size_t)f * npts_in, *fy = y + (size_t)f * npts_in;
+    return WC_OK;
+}
+
+/* Resample every good frame of a kept segment into its slot; the mean length is over every
+ * good frame, in frame order, dropped segments included (as the reference, which drops
+ * nothing). */
+static int pp_resample(pp_work *w, rft_track *out) {
+    const int m = w->m;
+    w->lensum = 0.0;
+    w->nlen = 0;
+    for (int k = 0, j = 0; k < w->ng; k++) {
+        while (j < w->nseg && w->sk1[j] < k) j++;
+        int f = w->gfr[k];
+        const double *fx = w->x + (size_t)f * w->npts_in, *fy = w->y + (size_t)f * w->npts_in;
         double L;
-        if (j < nseg && sk0[j] <= k) {
+        if (j < w->nseg && w->sk0[j] <= k) {
             rft_segment *s = &out->seg[j];
-            int i = gsl[k] - s->first;
-            L = rft_resample_pchip(fx, fy, npts_in, 1, s->X + (size_t)i * m, s->Y + (size_t)i * m, m);
+            int i = w->gsl[k] - s->first;
+            L = rft_resample_pchip(fx, fy, w->npts_in, 1, s->X + (size_t)i * m, s->Y + (size_t)i * m, m);
             if (L >= 0) {
-                have[(size_t)(s->t - gt) + i] = 1;
-                if (t) s->t[i] = t[f];
+                w->have[(size_t)(s->t - out->store_t) + i] = 1;
+                if (w->t) s->t[i] = w->t[f];
             }
         } else {
-            L = polyline_length(fx, fy, npts_in);
+            L = polyline_length(fx, fy, w->npts_in);
         }
         if (L < 0) {
             ERR("frame %d: skeleton has zero length", f);
-            rc = WC_EVALUE;
-            break;
+            return WC_EVALUE;
         }
-        lensum += L;
-        nlen++;
+        w->lensum += L;
+        w->nlen++;
     }
-    free(gfr); free(gsl); free(sk0); free(sk1);
-    out->store_x = GX;
-    out->store_y = GY;
-    out->store_t = gt;
-    out->store_filled = filled;
-    out->nseg = nseg;
-    if (rc != WC_OK) {
-        free(have);
-        rft_track_free(out);
-        return rc;
-    }
-    double Lnorm = def->length_um;
-    if (!(Lnorm > 0) || !isfinite(Lnorm)) Lnorm = lensum / nlen;
+    return WC_OK;
+}
+
+/* Divide the resampled skeletons by the normalising length (def->length_um, else the mean). */
+static int pp_normalise(pp_work *w, rft_track *out) {
+    const int m = w->m;
+    double Lnorm = w->def->length_um;
+    if (!(Lnorm > 0) || !isfinite(Lnorm)) Lnorm = w->lensum / w->nlen;
     if (!(Lnorm > 0) || !isfinite(Lnorm)) {
-        free(have);
-        rft_track_free(out);
         ERR("mean skeleton length is not positive");
         return WC_EVALUE;
     }
     const double rL = 1.0 / Lnorm; /* X./meanL to within one rounding */
+    const size_t T = (size_t)w->total;
     for (size_t j = 0; j < T; j++) {
-        if (!have[j]) continue;
+        if (!w->have[j]) continue;
         for (int p = 0; p < m; p++) {
-            GX[j * m + p] *= rL;
-            GY[j * m + p] *= rL;
+            out->store_x[j * m + p] *= rL;
+            out->store_y[j * m + p] *= rL;
         }
     }
-    out->npts = m;
     out->length_um = Lnorm;
-    out->dt_s = dt;
-    out->t0_s = tbase;
-    out->nframes_grid = ngrid;
-    out->ndropped = ndropped;
-    /* fill short gaps: linear interpolation in time over each missing run, per coordinate (NoNaNs) */
-    for (int j = 0; j < nseg; j++) {
+    return WC_OK;
+}
+
+/* Fill short gaps: linear interpolation in time over each missing run, per coordinate (NoNaNs). */
+static void pp_fill_gaps(const pp_work *w, rft_track *out) {
+    const int m = w->m;
+    for (int j = 0; j < out->nseg; j++) {
         rft_segment *s = &out->seg[j];
-        const unsigned char *hv = have + (s->t - gt);
+        const unsigned char *hv = w->have + (s->t - out->store_t);
         int n = s->nframes, prevgood = 0;
         for (int i = 1; i < n; i++) {
             if (!hv[i]) continue;
             if (i - prevgood > 1) {
                 for (int jj = prevgood + 1; jj < i; jj++) {
-                    double w = (double)(jj - prevgood) / (double)(i - prevgood);
+                    double wt = (double)(jj - prevgood) / (double)(i - prevgood);
                     for (int p = 0; p < m; p++) {
                         size_t a = (size_t)prevgood * m + p, b = (size_t)i * m + p, c = (size_t)jj * m + p;
-                        s->X[c] = s->X[a] + w * (s->X[b] - s->X[a]);
-                        s->Y[c] = s->Y[a] + w * (s->Y[b] - s->Y[a]);
+                        s->X[c] = s->X[a] + wt * (s->X[b] - s->X[a]);
+                        s->Y[c] = s->Y[a] + wt * (s->Y[b] - s->Y[a]);
                     }
                     s->filled[jj] = 1;
-                    s->t[jj] = s->t[prevgood] + (s->t[i] - s->t[prevgood]) * w;
+                    s->t[jj] = s->t[prevgood] + (s->t[i] - s->t[prevgood]) * wt;
                     out->nfilled++;
                 }
             }
             prevgood = i;
         }
     }
-    free(have);
-    /* leading/trailing frames without skeleton */
-    out->ndropped += f0 + (nframes - 1 - f1);
-    return WC_OK;
+}
+
+/* The stages in order: the frames with skeletons, the frame interval, their slots on the grid,
+ * the split at long gaps, the limits, the storage, resampling, normalising, gap filling. On
+ * failure the track is left empty (zeroed). */
+int rft_preprocess(const double *t, double fps, const double *x, const double *y, int nframes,
+                   int npts_in, const rft_preproc_def *def, rft_track *out, char *err,
+                   size_t errlen) {
+    rft_preproc_def dd = rft_preproc_default_def();
+    if (!def) def = &dd;
+    memset(out, 0, sizeof *out);
+    if (!x || !y || nframes < 1) {
+        return wc_fail(WC_EARG, err, errlen, "no frames");
+    }
+    if (npts_in < 3) {
+        return wc_fail(WC_EARG, err, errlen, "%d point%s per frame: a skeleton needs at least 3", npts_in, npts_in == 1 ? "" : "s");
+    }
+    if (def->npts < 3) {
+        return wc_fail(WC_EARG, err, errlen, "resampling to %d points: need at least 3", def->npts);
+    }
+    pp_work w = {.t = t, .x = x, .y = y, .nframes = nframes, .npts_in = npts_in, .m = def->npts,
+                 .def = def, .err = err, .errlen = errlen};
+    int rc = pp_find_frames(&w);
+    if (rc == WC_OK) rc = pp_frame_interval(&w, fps);
+    if (rc == WC_OK) rc = pp_grid_slots(&w);
+    free(w.ok); /* the grid slots say which frames are good from here on */
+    w.ok = NULL;
+    if (rc == WC_OK) rc = pp_split_segments(&w);
+    if (rc == WC_OK) rc = pp_check_limits(&w);
+    if (rc == WC_OK) rc = pp_alloc_track(&w, out);
+    if (rc == WC_OK) rc = pp_resample(&w, out);
+    if (rc == WC_OK) rc = pp_normalise(&w, out);
+    if (rc == WC_OK) {
+        out->npts = w.m;
+        out->dt_s = w.dt;
+        out->t0_s = w.tbase;
+        out->nframes_grid = (int)w.last + 1;
+        out->ndropped = w.ndropped;
+        pp_fill_gaps(&w, out);
+        /* leading/trailing frames without skeleton */
+        out->ndropped += w.f0 + (nframes - 1 - w.f1);
+    }
+    pp_work_free(&w);
+    if (rc != WC_OK) rft_track_free(out);
+    return rc;
 }
