@@ -217,6 +217,14 @@ int io_recording_find(const io_recording *rec, const char *id);
 int io_write_wcon(const io_recording *rec, wc_write_fn fn, void *ctx, char *err, size_t errlen);
 /* Write one worm's skeletons as CSV (header "frame,t_s,x0_um,y0_um,..."). */
 int io_write_csv(const io_worm *w, wc_write_fn fn, void *ctx, char *err, size_t errlen);
+/* What rec (read from file) holds, as one JSON object into g: format, file, chunks, strain,
+ * metadata, units (read, converted, overrides, factors), nworms and worms, each worm's object
+ * from io_worm_write_json (io/io_info.c; the object of `wormcrawl info`). */
+void io_recording_write_json(const io_recording *rec, const char *file, wc_json *g);
+/* One worm as a JSON object into g: id, frames, points, what it holds, frames with a skeleton
+ * and with a position, fps, duration, time gaps (steps over 1.5 frame intervals), NaN gaps,
+ * head, ventral side, length (the file's, else the mean skeleton's), posture_only. */
+void io_worm_write_json(const io_worm *w, wc_json *g);
 
 /* Write a recording as a Tierpsy Tracker-style *_featuresN.hdf5 (io/tierpsy_write.c): skeletons
  * in /coordinates/skeletons (float32, um), one /trajectories_data row per worm and frame, fps and
