@@ -78,6 +78,7 @@ typedef struct {
     const char *obj; /* the object being checked, for messages */
     /* what the last header held (for datasets) */
     int has_space, has_stab, has_links;
+    uint64_t stab_btree, stab_heap; /* an old-style group's B-tree and local heap */
     double nelem, elsize;
 } hg;
 
@@ -91,7 +92,7 @@ static int hg_fail(hg *g, const char *fmt, ...) {
         va_start(ap, fmt);
         vsnprintf(msg, sizeof msg, fmt, ap);
         va_end(ap);
-        snprintf(g->err, g->errlen, "%s: %s: %s (damaged object header)", g->path, g->obj, msg);
+        snprintf(g->err, g->errlen, "%s: %s: %s (damaged object header)", g->path, g->obj[0] ? g->obj : "/", msg);
     }
     return WC_EFORMAT;
 }
@@ -311,10 +312,41 @@ static int check_msg(hg *g, unsigned type, unsigned mflags, const unsigned char 
         cont[2 * *ncont + 1] = le(p + g->sa, g->sl);
         (*ncont)++;
         return 0;
-    case 0x11: g->has_stab = 1; return 0;
+    case 0x11: /* symbol table: v1 B-tree and local heap addresses */
+        if (n < 2u * g->sa) return hg_fail(g, "symbol table message cut short");
+        g->has_stab = 1;
+        g->stab_btree = le(p, g->sa);
+        g->stab_heap = le(p + g->sa, g->sa);
+        return 0;
     case 0x02: case 0x06: g->has_links = 1; return 0;
     default: return 0;
     }
+}
+
+/* An old-style group's local heap and B-tree root (File Format Specification III.D "Disk Format:
+ * Level 1D - Local Heaps" and III.A.1 "Version 1 B-trees"): libhdf5 allocates the heap's data
+ * segment at the size the header claims (a damaged size asked malloc for 0x6b00...0058 bytes) and
+ * walks the B-tree from its root. Checked: the signatures, the heap's data segment inside the file,
+ * the root node a group node of a sane level. */
+static int check_stab(hg *g) {
+    unsigned char *h = hg_read(g, g->stab_heap, 8 + 2u * g->sl + g->sa);
+    if (!h) return WC_EFORMAT;
+    int rc = 0;
+    if (memcmp(h, "HEAP", 4) != 0 || h[4] != 0) rc = hg_fail(g, "local heap without its signature");
+    else {
+        uint64_t dsz = le(h + 8, g->sl), daddr = le(h + 8 + 2 * g->sl, g->sa);
+        if (dsz > g->fsize || daddr > g->fsize || dsz > g->fsize - daddr)
+            rc = hg_fail(g, "local heap of %llu bytes at address %llu outside the %llu-byte file",
+                         (unsigned long long)dsz, (unsigned long long)daddr, (unsigned long long)g->fsize);
+    }
+    free(h);
+    if (rc) return rc;
+    unsigned char *b = hg_read(g, g->stab_btree, 8);
+    if (!b) return WC_EFORMAT;
+    if (memcmp(b, "TREE", 4) != 0 || b[4] != 0 || b[5] > 32)
+        rc = hg_fail(g, "group B-tree without its signature");
+    free(b);
+    return rc;
 }
 
 /* The object header at addr. */
@@ -383,6 +415,7 @@ static int check_header(hg *g, uint64_t addr) {
         }
         free(c);
     }
+    if (!rc && g->has_stab) rc = check_stab(g);
     return rc;
 }
 

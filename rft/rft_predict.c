@@ -502,6 +502,20 @@ static int prepare_segments(pred_ctx *c) {
     return WC_OK;
 }
 
+/* A fitted parameter's interval into the prediction: its bounds (when one was computed) and the
+ * blocks it was calibrated on; a failure is reported as "the interval of WHAT failed". */
+static int take_interval(pred_ctx *c, int rc, int block, const rft_interval *iv, rft_prediction *out,
+                         double *lo, double *hi, const char *what) {
+    if (rc == WC_OK && iv->computed) {
+        *lo = iv->lo;
+        *hi = iv->hi;
+    }
+    out->block_s = block * c->tr->dt_s;
+    out->nblocks = iv->nblocks;
+    if (rc != WC_OK) wc_fail(rc, c->err, c->errlen, "the interval of %s failed", what);
+    return rc;
+}
+
 /* K (linear) or phi (power law) fitted when asked, with its interval; the power law's units. */
 static int fit_params(pred_ctx *c, rft_prediction *out) {
     const rft_predict_def *def = c->def;
@@ -515,16 +529,10 @@ static int fit_params(pred_ctx *c, rft_prediction *out) {
             out->diverged = fr.diverged;
             out->fit_evals = fr.evals;
             if (def->interval) {
-                rft_interval iv;
+                rft_interval iv = {0};
                 int block = rft_interval_block(tr, &def->idef, &out->period_s);
                 rc = rft_fit_linear_interval(c->lab, c->nseg, &def->fit, &fr, block, &def->idef, &iv);
-                if (rc == WC_OK && iv.computed) {
-                    out->ratio_lo = iv.lo;
-                    out->ratio_hi = iv.hi;
-                }
-                out->block_s = block * tr->dt_s;
-                out->nblocks = iv.nblocks;
-                if (rc != WC_OK) wc_fail(rc, c->err, c->errlen, "the interval of K failed");
+                rc = take_interval(c, rc, block, &iv, out, &out->ratio_lo, &out->ratio_hi, "K");
             }
         } else {
             wc_fail(rc, c->err, c->errlen, "fitting K failed");
@@ -547,16 +555,10 @@ static int fit_params(pred_ctx *c, rft_prediction *out) {
             out->phi = fr.value;
             out->fit_evals = fr.evals;
             if (def->interval) {
-                rft_interval iv;
+                rft_interval iv = {0};
                 int block = rft_interval_block(tr, &def->idef, &out->period_s);
                 rc = rft_fit_phi_interval(c->kins, c->nseg, &c->pbase, &fr, block, &def->idef, &iv);
-                if (rc == WC_OK && iv.computed) {
-                    out->phi_lo = iv.lo;
-                    out->phi_hi = iv.hi;
-                }
-                out->block_s = block * tr->dt_s;
-                out->nblocks = iv.nblocks;
-                if (rc != WC_OK) wc_fail(rc, c->err, c->errlen, "the interval of phi failed");
+                rc = take_interval(c, rc, block, &iv, out, &out->phi_lo, &out->phi_hi, "phi");
             }
         } else {
             wc_fail(rc, c->err, c->errlen, "fitting phi failed");

@@ -663,7 +663,7 @@ int rft_fit_linear_robust_ex(const rft_track *tr, const rft_robust_def *rd, cons
         double period = NAN;
         int block = rft_interval_block(tr, &rd->interval, &period);
         inf.period_s = period;
-        rft_interval iv;
+        rft_interval iv = {0};
         if (rd->method == RFT_ROBUST_WIV) {
             double *A = malloc(sizeof(double) * (size_t)e.nframes), *C = malloc(sizeof(double) * (size_t)e.nframes);
             int *sf = calloc((size_t)e.nseg, sizeof(int)), n = 0;

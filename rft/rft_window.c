@@ -106,7 +106,7 @@ int rft_fit_windows(const rft_track *tr, const rft_window_def *def, rft_window_r
                 rft_fit_result fr;
                 rc = rft_fit_linear(lin, nl, &def->fit, &fr);
                 if (rc == WC_OK) {
-                    rft_interval iv;
+                    rft_interval iv = {0};
                     int block = rft_interval_block(&w, &def->interval, NULL);
                     rc = rft_fit_linear_interval(lin, nl, &def->fit, &fr, block, &def->interval, &iv);
                     o->estimate = fr.value;
