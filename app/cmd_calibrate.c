@@ -15,7 +15,7 @@
 
 typedef struct calibrate_opts {
     cli_rft_opts r; /* worm, max_frames, basis, calibration */
-    const char *out, *base, *medium;
+    const char *out, *base, *medium, *window;
     int iterations, json, quiet;
     double tolerance, seconds, duration;
 } calibrate_opts;
@@ -37,6 +37,11 @@ static const cli_opt k_opts[] = {
      .help = "simulated time per iteration, s (default 10 s or 6 periods)"},
     {"--duration", NULL, "S", CLI_DOUBLE, O(duration), 0, 1e5, .flags = CLI_LO_OPEN,
      .help = "run.duration_s of the fitted scene (default: the recording's, at most 120 s)"},
+    {"--window", NULL, "T0:T1|auto|all", CLI_STR, O(window), .flags = CLI_NONEMPTY, .expect = "T0:T1, auto or all",
+     .help = "the part of the recording to fit, s of its clock (default auto: the\n"
+             "longest forward-crawling stretch of the behaviour timeline -- wave\n"
+             "direction and speed, pauses, turns -- at most 60 s of it; the report\n"
+             "says which)"},
     CLI_ROW_WORM(O(r), "which worm of a multi-worm file (default: the first with skeletons)"),
     CLI_ROW_FRAMES(O(r), "use at most the first N frames"),
     CLI_ROW_BASIS(O(r), "eigenworm basis .mat: for eigenworm input, and for the eigenworm\n"
@@ -99,8 +104,25 @@ int cmd_calibrate(int argc, char **argv) {
         else scene_default(base);
         if (!base || scene_load(o.base, base, err, sizeof err) != WC_OK) status = CLI_EXIT_RUNTIME;
     }
+    calibrate_window win = {0};
+    if (o.window && strcmp(o.window, "auto") != 0) {
+        char *e1 = NULL, *e2 = NULL;
+        if (strcmp(o.window, "all") == 0) {
+            win.mode = CALIBRATE_WINDOW_ALL;
+        } else {
+            win.mode = CALIBRATE_WINDOW_GIVEN;
+            win.t0_s = strtod(o.window, &e1);
+            if (e1 != o.window && *e1 == ':') win.t1_s = strtod(e1 + 1, &e2);
+            if (e1 == o.window || *e1 != ':' || !e2 || e2 == e1 + 1 || *e2 || !(win.t1_s > win.t0_s)) {
+                fprintf(stderr, "wormcrawl calibrate: --window '%s': expected T0:T1 (s, T0 < T1), auto or all\n",
+                        o.window);
+                status = CLI_EXIT_USAGE;
+            }
+        }
+    }
     if (status == CLI_EXIT_OK) {
         calibrate_def d = calibrate_default_def();
+        d.window = win;
         d.base = base;
         d.medium = o.medium;
         if (o.iterations) d.max_iterations = o.iterations;

@@ -135,6 +135,71 @@ int calibrate_measure(const double *t, const double *x, const double *y, int nfr
 
 int calibrate_measure_file(const char *path, const io_read_def *rdef, const calibrate_basis *basis,
                            calibrate_gait *out, char *err, size_t errlen) {
+    return calibrate_measure_file_window(path, rdef, basis, NULL, out, err, errlen);
+}
+
+/* The frames [*f0, *f1) of worm w that win selects, and what they are (into u). */
+static int pick_window(const io_worm *w, const calibrate_window *win, calibrate_window_used *u, int *f0, int *f1,
+                       char *err, size_t errlen) {
+    memset(u, 0, sizeof *u);
+    u->mode = win ? win->mode : CALIBRATE_WINDOW_ALL;
+    u->state = CALIBRATE_UNCLEAR;
+    sim_kymogram k;
+    int rc = sim_kymogram_compute(w->t, w->x, w->y, w->nframes, w->npts, NULL, &k, err, errlen);
+    if (rc != WC_OK) return rc;
+    calibrate_timeline tl;
+    rc = calibrate_timeline_compute(&k, NULL, &tl, err, errlen);
+    u->rec_t0_s = k.t[0];
+    u->rec_t1_s = k.t[k.nframes - 1];
+    sim_kymogram_free(&k);
+    if (rc != WC_OK) return rc;
+    memcpy(u->seconds, tl.seconds, sizeof u->seconds);
+    memcpy(u->runs, tl.runs, sizeof u->runs);
+    double t0 = u->rec_t0_s, t1 = u->rec_t1_s;
+    if (u->mode == CALIBRATE_WINDOW_GIVEN) {
+        t0 = win->t0_s;
+        t1 = win->t1_s;
+        if (!(t1 > t0) || t1 < u->rec_t0_s || t0 > u->rec_t1_s)
+            rc = wc_fail(WC_EARG, err, errlen, "window %g:%g s is not inside the recording (%g:%g s)", t0, t1,
+                         u->rec_t0_s, u->rec_t1_s);
+    } else if (u->mode == CALIBRATE_WINDOW_AUTO) {
+        double min_s = win->min_s > 0 ? win->min_s : 8.0, max_s = win->max_s > 0 ? win->max_s : 60.0;
+        double a, b;
+        const calibrate_state pref[2] = {CALIBRATE_FORWARD, CALIBRATE_REVERSAL};
+        for (int pass = 0; pass < 2 && u->state == CALIBRATE_UNCLEAR; pass++) /* min_s, then 3 s */
+            for (int q = 0; q < 2; q++)
+                if (calibrate_timeline_longest(&tl, pref[q], &a, &b) == WC_OK && b - a >= (pass ? 3.0 : min_s)) {
+                    u->state = pref[q];
+                    u->short_stretch = pass;
+                    t0 = a;
+                    t1 = fmin(b, a + max_s);
+                    break;
+                }
+        if (u->state == CALIBRATE_UNCLEAR) {
+            double tot = 0;
+            for (int q = 0; q < CALIBRATE_NSTATES; q++) tot += tl.seconds[q];
+            rc = wc_fail(WC_EVALUE, err, errlen,
+                         "no crawling stretch of 3 s (forward %.0f %%, reversal %.0f %%, pause %.0f %%, turn %.0f %% of "
+                         "%.0f s): give --window T0:T1 or --window all",
+                         100 * tl.seconds[CALIBRATE_FORWARD] / tot, 100 * tl.seconds[CALIBRATE_REVERSAL] / tot,
+                         100 * tl.seconds[CALIBRATE_PAUSE] / tot, 100 * tl.seconds[CALIBRATE_TURN] / tot, tot);
+        }
+    }
+    calibrate_timeline_free(&tl);
+    if (rc != WC_OK) return rc;
+    int a = 0, b = w->nframes;
+    while (a < b && !(w->t[a] >= t0)) a++;
+    while (b > a && !(w->t[b - 1] <= t1)) b--;
+    if (b - a < 8) return wc_fail(WC_EVALUE, err, errlen, "window %g:%g s: %d frames, too few", t0, t1, b - a);
+    u->t0_s = w->t[a];
+    u->t1_s = w->t[b - 1];
+    *f0 = a;
+    *f1 = b;
+    return WC_OK;
+}
+
+int calibrate_measure_file_window(const char *path, const io_read_def *rdef, const calibrate_basis *basis,
+                                  const calibrate_window *win, calibrate_gait *out, char *err, size_t errlen) {
     memset(out, 0, sizeof *out);
     io_read_def rd = rdef ? *rdef : io_read_default_def();
     io_recording rec;
@@ -152,7 +217,18 @@ int calibrate_measure_file(const char *path, const io_read_def *rdef, const cali
     }
     const io_worm *w = &rec.worms[wi];
     char why[1024] = "";
-    rc = calibrate_measure(w->t, w->x, w->y, w->nframes, w->npts, w->posture_only, basis, out, why, sizeof why);
+    calibrate_window_used used;
+    int f0 = 0, f1 = w->nframes;
+    memset(&used, 0, sizeof used);
+    if (win && win->mode != CALIBRATE_WINDOW_ALL) rc = pick_window(w, win, &used, &f0, &f1, why, sizeof why);
+    size_t off = (size_t)f0 * w->npts;
+    if (rc == WC_OK)
+        rc = calibrate_measure(w->t + f0, w->x + off, w->y + off, f1 - f0, w->npts, w->posture_only, basis, out, why,
+                               sizeof why);
+    if (rc == WC_OK && win && win->mode != CALIBRATE_WINDOW_ALL) {
+        out->windowed = 1;
+        out->window = used;
+    }
     if (rc != WC_OK) {
         wc_fail(rc, err, errlen, "%s: worm %s: %s", path, w->id, why);
     } else {

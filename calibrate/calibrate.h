@@ -53,6 +53,81 @@ typedef struct calibrate_basis {
 int calibrate_basis_load(const char *path, calibrate_basis *b, char *err, size_t errlen);
 void calibrate_basis_free(calibrate_basis *b);
 
+/* ---- a recording's behaviour over time (calibrate_timeline.c) --------------------------------
+ * A real recording is not one gait: worms crawl forward, reverse, turn and pause. Every frame of
+ * the curvature kymogram gets a state from the frames within half_window_s around it: the
+ * curvature's complex amplitude along the body at a crawler's wavenumber turns one way for a wave
+ * travelling head -> tail (forward) and the other way for a reversal; its mean rate is the wave's
+ * signed frequency (Hz, > 0 forward), how steadily it turns its coherence (0..1). A frame is a
+ * turn when the head comes within turn_head_tail_L of the tail region (omega, delta), a pause when
+ * the wave's frequency is below min_frequency_hz or its amplitude below min_amplitude_per_L,
+ * forward / reversal when the coherence is at least min_coherence, else unclear. Runs of one
+ * state interrupted by less than bridge_s of others are joined. */
+typedef enum {
+    CALIBRATE_UNCLEAR = 0,
+    CALIBRATE_FORWARD = 1,
+    CALIBRATE_REVERSAL = 2,
+    CALIBRATE_PAUSE = 3,
+    CALIBRATE_TURN = 4
+} calibrate_state;
+#define CALIBRATE_NSTATES 5
+const char *calibrate_state_name(calibrate_state s);
+
+typedef struct calibrate_timeline_def {
+    double half_window_s;     /* s (1.5) */
+    double min_frequency_hz;  /* Hz (0.1) */
+    double min_amplitude_per_L; /* 1/L (1) */
+    double min_coherence;     /* (0.5) */
+    double turn_head_tail_L;  /* L (0.3) */
+    double bridge_s;          /* s (0.5) */
+} calibrate_timeline_def;
+calibrate_timeline_def calibrate_timeline_default_def(void);
+
+typedef struct calibrate_timeline {
+    int n;                    /* frames (the kymogram's) */
+    double *t;                /* [n] s */
+    unsigned char *state;     /* [n] calibrate_state */
+    double *wave_frequency_hz; /* [n] signed: > 0 head -> tail */
+    double *coherence;        /* [n] 0..1 */
+    double *amplitude_per_L;  /* [n] RMS complex amplitude of the curvature wave, 1/L */
+    double seconds[CALIBRATE_NSTATES]; /* time spent in each state, s */
+    int runs[CALIBRATE_NSTATES];       /* stretches of each state */
+} calibrate_timeline;
+
+int calibrate_timeline_compute(const sim_kymogram *k, const calibrate_timeline_def *def, calibrate_timeline *out,
+                               char *err, size_t errlen);
+void calibrate_timeline_free(calibrate_timeline *tl);
+/* The longest stretch of state st: WC_OK with its first and last frame times in t0, t1, or
+ * WC_EVALUE when there is none. */
+int calibrate_timeline_longest(const calibrate_timeline *tl, calibrate_state st, double *t0, double *t1);
+
+/* Which frames of a recording calibrate fits on. */
+typedef enum {
+    CALIBRATE_WINDOW_AUTO = 0, /* the longest forward-crawling stretch of at least min_s (at most
+                                  max_s of it, from its start); none: the longest reversal; none
+                                  either: the same of at least 3 s; none: WC_EVALUE ("no crawling
+                                  stretch") */
+    CALIBRATE_WINDOW_GIVEN = 1, /* t0_s .. t1_s of the recording's clock */
+    CALIBRATE_WINDOW_ALL = 2   /* every frame */
+} calibrate_window_mode;
+
+typedef struct calibrate_window {
+    calibrate_window_mode mode;
+    double t0_s, t1_s;        /* GIVEN */
+    double min_s, max_s;      /* AUTO: 0 = 8 s and 60 s */
+} calibrate_window;
+
+/* What a gait was measured on (calibrate_measure_file_window). */
+typedef struct calibrate_window_used {
+    calibrate_window_mode mode;
+    double t0_s, t1_s;        /* the window's first and last frame, s */
+    calibrate_state state;    /* AUTO: the stretch's state (forward / reversal) */
+    int short_stretch;        /* AUTO: 1 = none of min_s, the longest of at least 3 s */
+    double rec_t0_s, rec_t1_s; /* the whole recording's first and last frame, s */
+    double seconds[CALIBRATE_NSTATES]; /* the whole recording's timeline */
+    int runs[CALIBRATE_NSTATES];
+} calibrate_window_used;
+
 typedef struct calibrate_gait {
     char file[4096];          /* where it was read from ("" = in memory) */
     char worm[64];            /* worm id */
@@ -65,6 +140,8 @@ typedef struct calibrate_gait {
     sim_kymogram kymo;        /* curvature over time (for the correlation) */
     int neigen;               /* frames with eigenworm amplitudes (0 = no basis given) */
     double *eigen;            /* [neigen * CALIBRATE_NEIGEN] a1..a4 per frame */
+    int windowed;             /* 1 = measured on part of a recording: window */
+    calibrate_window_used window;
 } calibrate_gait;
 
 /* Measure postures: t [nframes] s, x, y [nframes * npts] um, head first (as
@@ -76,6 +153,10 @@ int calibrate_measure(const double *t, const double *x, const double *y, int nfr
  * first with skeletons when NULL). */
 int calibrate_measure_file(const char *path, const io_read_def *rd, const calibrate_basis *basis,
                            calibrate_gait *out, char *err, size_t errlen);
+/* The same on the frames of win (NULL = CALIBRATE_WINDOW_ALL): the recording's behaviour timeline
+ * (calibrate_timeline_compute) picks them for AUTO; out->window says which were used. */
+int calibrate_measure_file_window(const char *path, const io_read_def *rd, const calibrate_basis *basis,
+                                  const calibrate_window *win, calibrate_gait *out, char *err, size_t errlen);
 void calibrate_gait_free(calibrate_gait *g);
 
 /* The eigenworm basis to use: `given` when not NULL (it must exist), else eigenWorms.mat beside
@@ -112,6 +193,7 @@ typedef struct calibrate_def {
     int max_iterations;       /* simulations at most (8) */
     double tolerance;         /* relative agreement of frequency, wavelength and the profile's
                                  head and tail amplitudes that ends the fit (0.01) */
+    calibrate_window window;  /* calibrate_file: which frames of the recording (AUTO) */
 } calibrate_def;
 
 calibrate_def calibrate_default_def(void);

@@ -15,7 +15,7 @@ int calibrate_file(const char *path, const io_read_def *rd, const calibrate_basi
     memset(res, 0, sizeof *res);
     memset(m, 0, sizeof *m);
     if (note && notelen) note[0] = 0;
-    int rc = calibrate_measure_file(path, rd, basis, target, err, errlen);
+    int rc = calibrate_measure_file_window(path, rd, basis, def ? &def->window : NULL, target, err, errlen);
     if (rc == WC_OK) rc = calibrate_fit(target, def, res, err, errlen);
     if (rc != WC_OK) return rc;
     if (basis) {
@@ -46,6 +46,25 @@ void calibrate_report_text(FILE *f, const calibrate_gait *t, const calibrate_res
     fprintf(f, "calibrate: %s (worm %s): %s after %d simulation%s (largest difference %.2f %%)\n", t->file, t->worm,
             r->converged ? "converged" : "stopped short of the tolerance", r->iterations,
             r->iterations == 1 ? "" : "s", 100 * r->max_rel_error);
+    if (t->windowed) {
+        const calibrate_window_used *u = &t->window;
+        const char *how = u->mode == CALIBRATE_WINDOW_GIVEN ? "given"
+                          : u->state == CALIBRATE_FORWARD
+                              ? (u->short_stretch ? "auto: no crawling stretch of 8 s, the longest forward one"
+                                                  : "auto: the longest forward-crawling stretch")
+                              : (u->short_stretch ? "auto: no crawling stretch of 8 s, the longest reversal"
+                                                  : "auto: no forward stretch of 8 s, the longest reversal");
+        fprintf(f, "  fitted on %.2f..%.2f s (%s) of %.2f..%.2f s; the recording:", u->t0_s, u->t1_s, how, u->rec_t0_s,
+                u->rec_t1_s);
+        double tot = 0;
+        for (int q = 0; q < CALIBRATE_NSTATES; q++) tot += u->seconds[q];
+        const int order[CALIBRATE_NSTATES] = {CALIBRATE_FORWARD, CALIBRATE_REVERSAL, CALIBRATE_TURN, CALIBRATE_PAUSE,
+                                              CALIBRATE_UNCLEAR};
+        for (int q = 0; q < CALIBRATE_NSTATES; q++)
+            fprintf(f, "%s %s %.0f %% (%d)", q ? "," : "", calibrate_state_name((calibrate_state)order[q]),
+                    tot > 0 ? 100 * u->seconds[order[q]] / tot : 0.0, u->runs[order[q]]);
+        fputc('\n', f);
+    }
     fprintf(f, "  drive: %s wave, %.4g Hz, wavelength %.4g L, %.4g /L at the head, tail ratio %.3g\n",
             r->direction < 0 ? "reversal (tail -> head)" : "forward (head -> tail)", r->frequency_hz, r->wavelength_L,
             r->amplitude_per_L, r->tail_ratio);
@@ -80,6 +99,29 @@ void calibrate_report_json(FILE *f, const calibrate_gait *t, const calibrate_res
     wc_json_kbool(&j, "converged", r->converged);
     wc_json_kint(&j, "iterations", r->iterations);
     wc_json_knum(&j, "max_rel_error", r->max_rel_error);
+    wc_json_key(&j, "window");
+    if (t->windowed) {
+        const calibrate_window_used *u = &t->window;
+        wc_json_obj(&j);
+        wc_json_kstr(&j, "mode", u->mode == CALIBRATE_WINDOW_GIVEN ? "given" : "auto");
+        wc_json_knum(&j, "t0_s", u->t0_s);
+        wc_json_knum(&j, "t1_s", u->t1_s);
+        wc_json_kstr(&j, "stretch", u->mode == CALIBRATE_WINDOW_GIVEN ? "given" : calibrate_state_name(u->state));
+        wc_json_kbool(&j, "short_stretch", u->short_stretch);
+        wc_json_knum(&j, "recording_t0_s", u->rec_t0_s);
+        wc_json_knum(&j, "recording_t1_s", u->rec_t1_s);
+        wc_json_key(&j, "timeline_s");
+        wc_json_obj(&j);
+        for (int q = 0; q < CALIBRATE_NSTATES; q++) wc_json_knum(&j, calibrate_state_name((calibrate_state)q), u->seconds[q]);
+        wc_json_obj_end(&j);
+        wc_json_key(&j, "timeline_runs");
+        wc_json_obj(&j);
+        for (int q = 0; q < CALIBRATE_NSTATES; q++) wc_json_kint(&j, calibrate_state_name((calibrate_state)q), u->runs[q]);
+        wc_json_obj_end(&j);
+        wc_json_obj_end(&j);
+    } else {
+        wc_json_null(&j);
+    }
     wc_json_kstr(&j, "direction", r->direction < 0 ? "reversal" : "forward");
     wc_json_knum(&j, "frequency_hz", r->frequency_hz);
     wc_json_knum(&j, "wavelength_L", r->wavelength_L);

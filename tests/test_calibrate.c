@@ -396,12 +396,139 @@ static void t_cb4853(void **state) {
     calibrate_gait_free(&target);
 }
 
+/* ---- the behaviour timeline -------------------------------------------------------------------- */
+
+/* A simulated worm told to crawl forward, pause and reverse: the timeline finds the three where
+ * the scene put them (within the blend and the 1.5 s half-window), and calibrate's automatic
+ * window is the forward stretch. */
+static void t_timeline_simulated(void **state) {
+    (void)state;
+    scene *sc = malloc(sizeof *sc);
+    scene_default(sc);
+    const char *sets[] = {"proprio.enabled=0", "run.duration_s=36", "timeline.events=0 forward, 14 pause, 22 reversal"};
+    for (size_t i = 0; i < sizeof sets / sizeof *sets; i++) set_or_fail(sc, sets[i]);
+    scene_run_def rd = scene_run_default_def();
+    rd.measure = 0;
+    scene_result res;
+    memset(&res, 0, sizeof res);
+    char err[1024] = "";
+    assert_int_equal(scene_run(sc, &rd, &res, err, sizeof err), WC_OK);
+    const sim_recording *r = &res.rec;
+    sim_kymogram k;
+    assert_int_equal(sim_kymogram_compute(r->t, r->x, r->y, r->nframes, r->npts, NULL, &k, err, sizeof err), WC_OK);
+    calibrate_timeline tl;
+    assert_int_equal(calibrate_timeline_compute(&k, NULL, &tl, err, sizeof err), WC_OK);
+    const double span[3][2] = {{0, 14}, {14, 22}, {22, 36}};
+    const calibrate_state want[3] = {CALIBRATE_FORWARD, CALIBRATE_PAUSE, CALIBRATE_REVERSAL};
+    for (int q = 0; q < 3; q++) {
+        int n = 0, ok = 0;
+        for (int i = 0; i < tl.n; i++) {
+            /* inside the behaviour, away from its edges by the half-window and the blend */
+            if (tl.t[i] < span[q][0] + 2.5 || tl.t[i] > span[q][1] - 2.0) continue;
+            n++;
+            ok += tl.state[i] == want[q];
+        }
+        print_message("%-8s %4.1f..%4.1f s: %d of %d frames (%.0f %%) labelled so\n", calibrate_state_name(want[q]),
+                      span[q][0], span[q][1], ok, n, 100.0 * ok / n);
+        assert_true(n > 0 && ok >= 0.95 * n);
+    }
+    double t0, t1;
+    assert_int_equal(calibrate_timeline_longest(&tl, CALIBRATE_FORWARD, &t0, &t1), WC_OK);
+    print_message("longest forward stretch %.2f..%.2f s\n", t0, t1);
+    assert_true(t0 < 1.0 && t1 > 12.5 && t1 < 16.0);
+    /* measured forward wave frequency in the middle of the forward stretch: the drive's 0.45 Hz
+     * (the prescribed wave's own frequency) */
+    double fsum = 0;
+    int fn = 0;
+    for (int i = 0; i < tl.n; i++)
+        if (tl.t[i] > 4 && tl.t[i] < 10) fsum += tl.wave_frequency_hz[i], fn++;
+    print_message("wave frequency 4..10 s: %.3f Hz (drive %.3f)\n", fsum / fn, sc->neuro.forward.frequency_hz);
+    assert_true(fabs(fsum / fn / sc->neuro.forward.frequency_hz - 1) < 0.05);
+    calibrate_timeline_free(&tl);
+    sim_kymogram_free(&k);
+    scene_result_free(&res);
+    free(sc);
+}
+
+/* The real N2 recording (15 min with reversals, turns and pauses): the timeline's direction of
+ * wave travel agrees with an independent one, the turning of the file's own first two eigenworm
+ * amplitudes (Stephens et al. 2008: a1 + i a2 turns one way crawling forward, the other in
+ * reversals), wherever that one turns clearly (|rate| > 0.2 Hz over 3 s); and calibrate on the
+ * automatic window converges (within 5 %) where it did not on the whole recording. */
+static void t_timeline_real(void **state) {
+    (void)state;
+    TU_SHARED_OR_SKIP(n2, N2);
+    char n2path[4096];
+    snprintf(n2path, sizeof n2path, "%s", n2);
+    io_read_def rd = io_read_default_def();
+    io_recording rec;
+    char err[1024] = "";
+    assert_int_equal(io_read(n2path, &rd, &rec, err, sizeof err), WC_OK);
+    const io_worm *w = &rec.worms[0];
+    sim_kymogram k;
+    assert_int_equal(sim_kymogram_compute(w->t, w->x, w->y, w->nframes, w->npts, NULL, &k, err, sizeof err), WC_OK);
+    calibrate_timeline tl;
+    assert_int_equal(calibrate_timeline_compute(&k, NULL, &tl, err, sizeof err), WC_OK);
+    assert_int_equal(tl.n, w->nframes);
+    mat_t *m = Mat_Open(n2path, MAT_ACC_RDONLY);
+    assert_non_null(m);
+    matvar_t *v = Mat_VarRead(m, "timeSeriesNoNaN");
+    assert_non_null(v);
+    const double *ts = v->data;
+    size_t rows = v->dims[0];
+    int n = (int)v->dims[1] < tl.n ? (int)v->dims[1] : tl.n;
+    double *ph = malloc(sizeof(double) * (size_t)n);
+    for (int f = 0; f < n; f++) {
+        ph[f] = atan2(ts[(size_t)f * rows + 1], ts[(size_t)f * rows]);
+        if (f > 0) ph[f] = ph[f - 1] + remainder(ph[f] - ph[f - 1], 2 * WC_PI);
+    }
+    int agree = 0, clear = 0, h = 45; /* +-1.5 s at 30 fps */
+    for (int f = h; f + h < n; f++) {
+        double rate = (ph[f + h] - ph[f - h]) / (2 * WC_PI * (tl.t[f + h] - tl.t[f - h]));
+        if (fabs(rate) < 0.2 || (tl.state[f] != CALIBRATE_FORWARD && tl.state[f] != CALIBRATE_REVERSAL)) continue;
+        clear++;
+        /* this basis turns a1 + i a2 with falling phase for a head -> tail wave */
+        agree += (rate < 0) == (tl.state[f] == CALIBRATE_FORWARD);
+    }
+    print_message("N2: forward %.0f s (%d), reversal %.0f s (%d), pause %.0f s, turn %.0f s; direction agrees with the "
+                  "eigenworm phase in %d of %d clear frames (%.1f %%)\n",
+                  tl.seconds[CALIBRATE_FORWARD], tl.runs[CALIBRATE_FORWARD], tl.seconds[CALIBRATE_REVERSAL],
+                  tl.runs[CALIBRATE_REVERSAL], tl.seconds[CALIBRATE_PAUSE], tl.seconds[CALIBRATE_TURN], agree, clear,
+                  100.0 * agree / clear);
+    assert_true(clear > 1000);
+    assert_true(agree >= 0.95 * clear);
+    free(ph);
+    Mat_VarFree(v);
+    Mat_Close(m);
+    calibrate_timeline_free(&tl);
+    sim_kymogram_free(&k);
+    io_recording_free(&rec);
+    /* calibrate on the automatic window */
+    calibrate_def d = calibrate_default_def();
+    calibrate_gait target;
+    assert_int_equal(calibrate_measure_file_window(n2path, NULL, NULL, &d.window, &target, err, sizeof err), WC_OK);
+    assert_true(target.windowed && target.window.state == CALIBRATE_FORWARD);
+    print_message("auto window %.2f..%.2f s\n", target.window.t0_s, target.window.t1_s);
+    assert_true(target.window.t1_s - target.window.t0_s >= 8.0);
+    calibrate_result r;
+    int rc = calibrate_fit(&target, &d, &r, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    expect_within("frequency_hz", r.sim.kin.frequency_hz, target.kin.frequency_hz, 0.05);
+    expect_within("wavelength", r.sim.kin.wavelength_body_lengths, target.kin.wavelength_body_lengths, 0.05);
+    expect_within("head amplitude", r.sim.amp_head_per_L, target.amp_head_per_L, 0.05);
+    expect_within("tail amplitude", r.sim.amp_tail_per_L, target.amp_tail_per_L, 0.05);
+    calibrate_result_free(&r);
+    calibrate_gait_free(&target);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_eigen_amplitudes_known), cmocka_unit_test(t_eigen_amplitudes_real),
         cmocka_unit_test(t_distributions),          cmocka_unit_test(t_round_trip_prescribed),
         cmocka_unit_test(t_round_trip_default_scene), cmocka_unit_test(t_cli),
-        cmocka_unit_test(t_cb4853),
+        cmocka_unit_test(t_cb4853),                 cmocka_unit_test(t_timeline_simulated),
+        cmocka_unit_test(t_timeline_real),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
