@@ -29,7 +29,7 @@ static const cli_opt k_opts[] = {
              "defaults, those of scenes/forward.scene)"},
     {"--medium", NULL, "NAME", CLI_STR, O(medium), .flags = CLI_NONEMPTY, .expect = "medium name",
      .help = "drag.medium of the fitted scene (default: the base scene's, agar-2pct)"},
-    {"--iterations", NULL, "N", CLI_INT, O(iterations), 1, 50, .help = "simulations at most (default 8)"},
+    {"--iterations", NULL, "N", CLI_INT, O(iterations), 1, 50, .help = "simulations at most (default 16)"},
     {"--tolerance", NULL, "X", CLI_DOUBLE, O(tolerance), 0, 1, .flags = CLI_LO_OPEN,
      .help = "stop when frequency, wavelength and the head and tail curvature\n"
              "amplitudes agree within this fraction (default 0.01)"},

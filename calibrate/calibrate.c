@@ -52,6 +52,48 @@ void calibrate_gait_free(calibrate_gait *g) {
     memset(g, 0, sizeof *g);
 }
 
+/* The profile's least-squares parabola over s = 0.1..0.9, at the knots s = 0.1, 0.5, 0.9: a
+ * fit over the whole body (a tracked skeleton's profile is noisy point to point) that still
+ * follows an amplitude falling faster towards the tail than a line. */
+static void knot_fit(calibrate_gait *g) {
+    double A[3][4];
+    memset(A, 0, sizeof A);
+    int n = 0;
+    for (int i = 0; i < CALIBRATE_NPROFILE; i++) {
+        double s = g->profile_s[i] - 0.5, a = g->profile_per_L[i];
+        if (fabs(s) > 0.4 + 1e-9 || !isfinite(a)) continue;
+        double h[3] = {1, s, s * s};
+        for (int r = 0; r < 3; r++) {
+            for (int c = 0; c < 3; c++) A[r][c] += h[r] * h[c];
+            A[r][3] += h[r] * a;
+        }
+        n++;
+    }
+    for (int c = 0; c < 3; c++) { /* Gauss-Jordan (the matrix is positive definite) */
+        if (n < 3 || !(fabs(A[c][c]) > 1e-12)) {
+            for (int k = 0; k < CALIBRATE_NKNOTS; k++) g->knot_per_L[k] = NAN;
+            return;
+        }
+        for (int r = 0; r < 3; r++) {
+            if (r == c) continue;
+            double f = A[r][c] / A[c][c];
+            for (int q = 0; q < 4; q++) A[r][q] -= f * A[c][q];
+        }
+    }
+    double c0 = A[0][3] / A[0][0], c1 = A[1][3] / A[1][1], c2 = A[2][3] / A[2][2];
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) {
+        double x = CALIBRATE_KNOT_S(k) - 0.5;
+        g->knot_per_L[k] = c0 + c1 * x + c2 * x * x;
+    }
+}
+
+/* The parabola through the three knots' values v at s (Lagrange). */
+static double knot_parabola(const double *v, double s) {
+    double x0 = CALIBRATE_KNOT_S(0), x1 = CALIBRATE_KNOT_S(1), x2 = CALIBRATE_KNOT_S(2);
+    return v[0] * (s - x1) * (s - x2) / ((x0 - x1) * (x0 - x2)) + v[1] * (s - x0) * (s - x2) / ((x1 - x0) * (x1 - x2)) +
+           v[2] * (s - x0) * (s - x1) / ((x2 - x0) * (x2 - x1));
+}
+
 /* The curvature amplitude profile along the body: at each body position the amplitude of the
  * curvature's component at the gait's frequency f (complex demodulation, 2/n |sum (kappa - mean)
  * e^(-2 pi i f t)|) in consecutive windows of 4 periods, RMS over the windows (a frequency that
@@ -106,6 +148,7 @@ static void amplitude_profile(calibrate_gait *g) {
     g->amp_head_per_L = icpt;
     g->amp_tail_per_L = icpt + slope;
     g->amp_mean_per_L = n ? Sa / S : NAN;
+    knot_fit(g);
 }
 
 int calibrate_measure(const double *t, const double *x, const double *y, int nframes, int npts,
@@ -270,7 +313,7 @@ int calibrate_compare(const calibrate_gait *a, const calibrate_gait *b, calibrat
 calibrate_def calibrate_default_def(void) {
     calibrate_def d;
     memset(&d, 0, sizeof d);
-    d.max_iterations = 8;
+    d.max_iterations = 16;
     d.tolerance = 0.01;
     return d;
 }
@@ -291,6 +334,8 @@ static int set(scene *sc, char *err, size_t errlen, const char *fmt, ...) {
     return scene_set(sc, a, err, errlen);
 }
 
+static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+
 /* The drive into the scene: both waves (forward and reversal), the direction's event. */
 static int put_drive(scene *sc, const calibrate_result *r, char *err, size_t errlen) {
     int rc = WC_OK;
@@ -300,21 +345,48 @@ static int put_drive(scene *sc, const calibrate_result *r, char *err, size_t err
         if (rc == WC_OK) rc = set(sc, err, errlen, "%s.wavelength_L=%.6g", wave[w], r->wavelength_L);
         if (rc == WC_OK) rc = set(sc, err, errlen, "%s.amplitude_per_L=%.6g", wave[w], r->amplitude_per_L);
         if (rc == WC_OK) rc = set(sc, err, errlen, "%s.tail_ratio=%.6g", wave[w], r->tail_ratio);
+        /* the drive's parabola through the knots on the scene's profile of 11 knots s = 0, 0.1,
+         * ..., 1 (piecewise linear between them) */
+        char prof[256];
+        int len = 0;
+        for (int q = 0; q <= 10; q++)
+            len += snprintf(prof + len, sizeof prof - (size_t)len, "%s%.6g", q ? ", " : "",
+                            clampd(knot_parabola(r->knots, q / 10.0), 0, 10));
+        if (rc == WC_OK) rc = set(sc, err, errlen, "%s.profile=%s", wave[w], prof);
     }
     if (rc == WC_OK) rc = set(sc, err, errlen, "timeline.events=0 %s", r->direction < 0 ? "reversal" : "forward");
     return rc;
 }
 
-static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
 
-/* Largest relative difference of the fitted measures of g from the target's. */
+/* A knot's amplitude relative to the target's, with a floor of a third of the target's mean
+ * amplitude (a knot near zero amplitude is not matched in proportion). */
+static double knot_error(const calibrate_gait *g, const calibrate_gait *t, int k) {
+    double d = fmax(fabs(t->knot_per_L[k]), t->amp_mean_per_L / 3);
+    return (g->knot_per_L[k] - t->knot_per_L[k]) / d;
+}
+
+/* Largest relative difference of the fitted measures of g from the target's: frequency,
+ * wavelength, the profile line's head and tail, the profile's knots. */
 static double fit_error(const calibrate_gait *g, const calibrate_gait *t) {
-    double e[4] = {g->kin.frequency_hz / t->kin.frequency_hz - 1,
-                   g->kin.wavelength_body_lengths / t->kin.wavelength_body_lengths - 1,
-                   g->amp_head_per_L / t->amp_head_per_L - 1, g->amp_tail_per_L / t->amp_tail_per_L - 1};
+    double e[4 + CALIBRATE_NKNOTS] = {g->kin.frequency_hz / t->kin.frequency_hz - 1,
+                                      g->kin.wavelength_body_lengths / t->kin.wavelength_body_lengths - 1,
+                                      g->amp_head_per_L / t->amp_head_per_L - 1,
+                                      g->amp_tail_per_L / t->amp_tail_per_L - 1};
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) e[4 + k] = knot_error(g, t, k);
     double m = 0;
-    for (int i = 0; i < 4; i++) m = isfinite(e[i]) ? fmax(m, fabs(e[i])) : INFINITY;
+    for (int i = 0; i < 4 + CALIBRATE_NKNOTS; i++) m = isfinite(e[i]) ? fmax(m, fabs(e[i])) : INFINITY;
     return m;
+}
+
+/* The drive's knots (1/L) into amplitude_per_L (the largest) and the relative profile. */
+static void put_knots(calibrate_result *r, const double *drive) {
+    double mx = 0;
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) mx = fmax(mx, drive[k]);
+    if (!(mx > 0)) mx = 1e-3;
+    r->amplitude_per_L = fmin(mx, 100);
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) r->knots[k] = fmin(fmax(drive[k] / r->amplitude_per_L, 0), 10);
+    r->tail_ratio = r->knots[CALIBRATE_NKNOTS - 1];
 }
 
 /* Simulate sc for `seconds` and measure its gait after the first `skip_s` (the start from a
@@ -385,14 +457,15 @@ int calibrate_fit(const calibrate_gait *t, const calibrate_def *def, calibrate_r
     out->direction = k->wave_direction < 0 ? -1 : 1;
     out->frequency_hz = f;
     out->wavelength_L = k->wavelength_body_lengths;
-    double ah = t->amp_head_per_L * lag, at = t->amp_tail_per_L * lag;
+    double drive[CALIBRATE_NKNOTS];
+    for (int q = 0; q < CALIBRATE_NKNOTS; q++)
+        drive[q] = (isfinite(t->knot_per_L[q]) && t->knot_per_L[q] > 0 ? t->knot_per_L[q] : t->amp_mean_per_L / 3) * lag;
     double seconds = d.seconds > 0 ? d.seconds : fmax(10.0, 6.0 / f), skip = fmin(2.0, 1.0 / f);
-    double best = INFINITY;
+    double best = INFINITY, rel = 1;
     calibrate_result bestr;
     memset(&bestr, 0, sizeof bestr);
     for (int it = 0; it < d.max_iterations; it++) {
-        out->amplitude_per_L = ah;
-        out->tail_ratio = clampd(at / ah, 0, 10);
+        put_knots(out, drive);
         rc = put_drive(sc, out, err, errlen);
         calibrate_gait g;
         memset(&g, 0, sizeof g);
@@ -400,6 +473,9 @@ int calibrate_fit(const calibrate_gait *t, const calibrate_def *def, calibrate_r
         if (rc != WC_OK) break;
         out->iterations = it + 1;
         double e = fit_error(&g, t);
+        /* a step that made it worse is retried from the best drive at half the length (no
+         * stalling on the same step), a good one lets the next grow back */
+        rel = e < best ? fmin(1.0, 1.5 * rel) : 0.5 * rel;
         if (e < best) { /* keep the best drive so far (and its gait) */
             best = e;
             calibrate_gait_free(&bestr.sim);
@@ -415,10 +491,16 @@ int calibrate_fit(const calibrate_gait *t, const calibrate_def *def, calibrate_r
         }
         if (e <= d.tolerance) break;
         const calibrate_gait *s = &bestr.sim; /* correct from the best run: no drifting away */
-        out->frequency_hz = bestr.frequency_hz * clampd(k->frequency_hz / s->kin.frequency_hz, 0.5, 2);
-        out->wavelength_L = bestr.wavelength_L * clampd(k->wavelength_body_lengths / s->kin.wavelength_body_lengths, 0.5, 2);
-        ah = bestr.amplitude_per_L * clampd(t->amp_head_per_L / s->amp_head_per_L, 0.5, 2);
-        at = bestr.amplitude_per_L * bestr.tail_ratio * clampd(t->amp_tail_per_L / s->amp_tail_per_L, 0.5, 2);
+        out->frequency_hz = bestr.frequency_hz * pow(clampd(k->frequency_hz / s->kin.frequency_hz, 0.5, 2), rel);
+        out->wavelength_L =
+            bestr.wavelength_L * pow(clampd(k->wavelength_body_lengths / s->kin.wavelength_body_lengths, 0.5, 2), rel);
+        for (int q = 0; q < CALIBRATE_NKNOTS; q++) {
+            /* a knot's drive corrected by the ratio at it, both raised by knot_error's floor */
+            double fl = t->amp_mean_per_L / 3, want = t->knot_per_L[q] + fl, got = s->knot_per_L[q] + fl;
+            drive[q] = bestr.amplitude_per_L * bestr.knots[q] *
+                       (isfinite(got) && got > 0 ? pow(clampd(want / got, 0.5, 2), rel) : 1);
+            if (!(drive[q] > 0)) drive[q] = 0.05 * bestr.amplitude_per_L;
+        }
     }
     if (rc == WC_OK && !isfinite(best)) rc = wc_fail(WC_EVALUE, err, errlen, "%s: no simulation could be measured", name);
     if (rc == WC_OK) {

@@ -40,6 +40,8 @@ extern "C" {
 
 #define CALIBRATE_NEIGEN 4  /* eigenworm amplitudes measured per frame */
 #define CALIBRATE_NPROFILE 47 /* curvature amplitude samples along the body (the kymogram's) */
+#define CALIBRATE_NKNOTS 3   /* knots of the fitted amplitude profile, s = 0.1, 0.5, 0.9 */
+#define CALIBRATE_KNOT_S(k) (0.1 + 0.4 * (k))
 #define CALIBRATE_FMIN_HZ 0.15 /* lowest undulation frequency looked for (sim_kin_def.fmin_hz) */
 
 /* An eigenworm basis: nbasis rows of nangles tangent-angle weights, row-major, orthonormal
@@ -137,6 +139,8 @@ typedef struct calibrate_gait {
     double profile_per_L[CALIBRATE_NPROFILE];  /* curvature amplitude there, 1/L */
     double amp_head_per_L, amp_tail_per_L;     /* the profile's line at s = 0 and s = 1, 1/L */
     double amp_mean_per_L;    /* the profile's mean over s = 0.1..0.9, 1/L */
+    double knot_per_L[CALIBRATE_NKNOTS]; /* the profile's least-squares parabola over s = 0.1..0.9
+                                 at s = 0.1, 0.5, 0.9, 1/L */
     sim_kymogram kymo;        /* curvature over time (for the correlation) */
     int neigen;               /* frames with eigenworm amplitudes (0 = no basis given) */
     double *eigen;            /* [neigen * CALIBRATE_NEIGEN] a1..a4 per frame */
@@ -190,7 +194,7 @@ typedef struct calibrate_def {
     double seconds;           /* simulated time per iteration, s (0 = 10 s or 6 periods, the longer) */
     double duration_s;        /* run.duration_s of the fitted scene (0 = the recording's, at most
                                  120 s) */
-    int max_iterations;       /* simulations at most (8) */
+    int max_iterations;       /* simulations at most (16) */
     double tolerance;         /* relative agreement of frequency, wavelength and the profile's
                                  head and tail amplitudes that ends the fit (0.01) */
     calibrate_window window;  /* calibrate_file: which frames of the recording (AUTO) */
@@ -202,6 +206,9 @@ typedef struct calibrate_result {
     scene sc;                 /* the fitted scene (write it with scene_write) */
     int direction;            /* +1 forward (head -> tail wave), -1 reversal */
     double frequency_hz, wavelength_L, amplitude_per_L, tail_ratio; /* the fitted drive */
+    double knots[CALIBRATE_NKNOTS]; /* its amplitude profile: / amplitude_per_L at s = 0.1, 0.5, 0.9,
+                                       the parabola through them (the scene's forward.profile at
+                                       s = 0, 0.1, ..., 1); tail_ratio = the last */
     calibrate_gait sim;       /* the last simulation's gait, measured as the target's */
     int iterations;           /* simulations run */
     double max_rel_error;     /* largest relative difference of the four fitted measures, last run */

@@ -65,14 +65,19 @@ void calibrate_report_text(FILE *f, const calibrate_gait *t, const calibrate_res
                     tot > 0 ? 100 * u->seconds[order[q]] / tot : 0.0, u->runs[order[q]]);
         fputc('\n', f);
     }
-    fprintf(f, "  drive: %s wave, %.4g Hz, wavelength %.4g L, %.4g /L at the head, tail ratio %.3g\n",
+    fprintf(f, "  drive: %s wave, %.4g Hz, wavelength %.4g L, %.4g /L x profile %.3g, %.3g, %.3g at s = 0.1, 0.5, 0.9\n",
             r->direction < 0 ? "reversal (tail -> head)" : "forward (head -> tail)", r->frequency_hz, r->wavelength_L,
-            r->amplitude_per_L, r->tail_ratio);
+            r->amplitude_per_L, r->knots[0], r->knots[1], r->knots[2]);
     fprintf(f, "  %-34s %12s %12s %10s\n", "measure", "recording", "simulated", "sim/rec");
     row(f, "frequency_hz (fitted)", a->frequency_hz, b->frequency_hz, "%.4g");
     row(f, "wavelength_body_lengths (fitted)", a->wavelength_body_lengths, b->wavelength_body_lengths, "%.4g");
     row(f, "head_amplitude_per_L (fitted)", t->amp_head_per_L, r->sim.amp_head_per_L, "%.4g");
     row(f, "tail_amplitude_per_L (fitted)", t->amp_tail_per_L, r->sim.amp_tail_per_L, "%.4g");
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) {
+        char nm[64];
+        snprintf(nm, sizeof nm, "amplitude at s = %.1f (fitted)", CALIBRATE_KNOT_S(k));
+        row(f, nm, t->knot_per_L[k], r->sim.knot_per_L[k], "%.4g");
+    }
     row(f, "mean_amplitude_per_L", t->amp_mean_per_L, r->sim.amp_mean_per_L, "%.4g");
     row(f, "curvature_amplitude_per_L", a->curvature_amplitude_per_L, b->curvature_amplitude_per_L, "%.4g");
     row(f, "mean_speed_um_s", a->mean_speed_um_s, b->mean_speed_um_s, "%.4g");
@@ -127,6 +132,14 @@ void calibrate_report_json(FILE *f, const calibrate_gait *t, const calibrate_res
     wc_json_knum(&j, "wavelength_L", r->wavelength_L);
     wc_json_knum(&j, "amplitude_per_L", r->amplitude_per_L);
     wc_json_knum(&j, "tail_ratio", r->tail_ratio);
+    wc_json_key(&j, "profile_knots_s");
+    wc_json_arr(&j);
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) wc_json_num(&j, CALIBRATE_KNOT_S(k));
+    wc_json_arr_end(&j);
+    wc_json_key(&j, "profile");
+    wc_json_arr(&j);
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) wc_json_num(&j, r->knots[k]);
+    wc_json_arr_end(&j);
     const calibrate_gait *g[2] = {t, &r->sim};
     const char *names[2] = {"recorded", "simulated"};
     for (int i = 0; i < 2; i++) {
@@ -137,6 +150,10 @@ void calibrate_report_json(FILE *f, const calibrate_gait *t, const calibrate_res
         wc_json_knum(&j, "head_amplitude_per_L", g[i]->amp_head_per_L);
         wc_json_knum(&j, "tail_amplitude_per_L", g[i]->amp_tail_per_L);
         wc_json_knum(&j, "mean_amplitude_per_L", g[i]->amp_mean_per_L);
+        wc_json_key(&j, "profile_knots_per_L");
+        wc_json_arr(&j);
+        for (int k = 0; k < CALIBRATE_NKNOTS; k++) wc_json_num(&j, g[i]->knot_per_L[k]);
+        wc_json_arr_end(&j);
         wc_json_knum(&j, "curvature_amplitude_per_L", g[i]->kin.curvature_amplitude_per_L);
         wc_json_knum(&j, "mean_speed_um_s", g[i]->kin.mean_speed_um_s);
         wc_json_knum(&j, "slip", g[i]->kin.slip);

@@ -130,6 +130,11 @@ static int check_wave(const neuro_wave_def *w, const char *name, char *err, size
     if (!(w->amplitude_per_L >= 0 && w->amplitude_per_L <= 100)) BAD(place, "%g is not in [0, 100] 1/L", w->amplitude_per_L);
     snprintf(place, sizeof place, "%s.tail_ratio", name);
     if (!(w->tail_ratio >= 0 && w->tail_ratio <= 10)) BAD(place, "%g is not in [0, 10]", w->tail_ratio);
+    snprintf(place, sizeof place, "%s.profile", name);
+    if (w->nknots == 1 || w->nknots < 0 || w->nknots > NEURO_MAX_KNOTS)
+        BAD(place, "%d knots: 0 (the tail_ratio line) or 2..%d", w->nknots, NEURO_MAX_KNOTS);
+    for (int i = 0; i < w->nknots; i++)
+        if (!(w->knots[i] >= 0 && w->knots[i] <= 10)) BAD(place, "knot %d: %g is not in [0, 10]", i + 1, w->knots[i]);
     return WC_OK;
 }
 
@@ -270,6 +275,14 @@ const neuro_def *neuro_model_def(const neuro_model *m) { return &m->def; }
 /* ---- drives ------------------------------------------------------------------------------ */
 
 static double wave_amp(const neuro_wave_def *w, double s) {
+    if (w->nknots >= 2) { /* piecewise linear through the knots */
+        double u = s * (w->nknots - 1);
+        int i = (int)floor(u);
+        if (i < 0) i = 0;
+        if (i > w->nknots - 2) i = w->nknots - 2;
+        double f = u - i;
+        return w->amplitude_per_L * (w->knots[i] + f * (w->knots[i + 1] - w->knots[i]));
+    }
     return w->amplitude_per_L * (1.0 + (w->tail_ratio - 1.0) * s);
 }
 

@@ -44,6 +44,8 @@ typedef enum {
 const char *neuro_behaviour_name(neuro_behaviour b);
 int neuro_behaviour_from_name(const char *name);
 
+#define NEURO_MAX_KNOTS 11/* knots of a wave's amplitude profile along the body */
+
 /* A travelling sinusoidal wave of curvature: kappa = A(s) sin(2 pi (s/lambda -+ f t)). */
 typedef struct neuro_wave_def {
     double frequency_hz;    /* undulation frequency f, 1/s (> 0) */
@@ -52,6 +54,9 @@ typedef struct neuro_wave_def {
                                lowers the preferred curvature by 1/sqrt(1 + (2 pi f tau)^2)
                                unless muscle.compensate is set) */
     double tail_ratio;      /* amplitude at the tail / at the head, linear in s (1 = uniform) */
+    int nknots;             /* 0 = the tail_ratio line; 2..NEURO_MAX_KNOTS: the amplitude profile
+                               is piecewise linear through knots[] instead */
+    double knots[NEURO_MAX_KNOTS]; /* amplitude / amplitude_per_L at s = i / (nknots - 1), [0, 10] */
 } neuro_wave_def;
 
 /* An omega (or delta) turn: a raised-cosine ventral bend of total angle angle_rad and

@@ -18,7 +18,7 @@
 #include "io/io.h"
 #include "rft/rft.h"
 
-typedef enum { K_DBL, K_INT, K_BOOL, K_STR, K_DEG, K_LAW, K_SCHEME, K_QUAD, K_EVENTS, K_MEDIUM, K_UINT } key_type;
+typedef enum { K_DBL, K_INT, K_BOOL, K_STR, K_DEG, K_LAW, K_SCHEME, K_QUAD, K_EVENTS, K_MEDIUM, K_UINT, K_PROFILE } key_type;
 
 typedef struct key_def {
     const char *section, *name;
@@ -83,10 +83,12 @@ static const key_def k_keys[] = {
     D("forward", "wavelength_L", neuro.forward.wavelength_L, 0.05, 100, "L", "wavelength along the body"),
     D("forward", "amplitude_per_L", neuro.forward.amplitude_per_L, 0, 100, "1/L", "curvature drive amplitude at the head"),
     D("forward", "tail_ratio", neuro.forward.tail_ratio, 0, 10, "", "amplitude at the tail / at the head"),
+    {"forward", "profile", K_PROFILE, OFF(neuro.forward), 0, 0, 10, "list", "amplitude / amplitude_per_L at 2..11 equally spaced knots head -> tail, piecewise linear (empty: the tail_ratio line)"},
     D("reversal", "frequency_hz", neuro.reversal.frequency_hz, 1e-3, 50, "1/s", "undulation frequency"),
     D("reversal", "wavelength_L", neuro.reversal.wavelength_L, 0.05, 100, "L", "wavelength along the body"),
     D("reversal", "amplitude_per_L", neuro.reversal.amplitude_per_L, 0, 100, "1/L", "curvature drive amplitude at the head"),
     D("reversal", "tail_ratio", neuro.reversal.tail_ratio, 0, 10, "", "amplitude at the tail / at the head"),
+    {"reversal", "profile", K_PROFILE, OFF(neuro.reversal), 0, 0, 10, "list", "amplitude / amplitude_per_L at 2..11 equally spaced knots head -> tail, piecewise linear (empty: the tail_ratio line)"},
     {"omega", "angle_deg", K_DEG, OFF(neuro.omega.angle_rad), 0, 1e-3, 720, "deg", "total angle of the travelling ventral bend"},
     D("omega", "width_L", neuro.omega.width_L, 0.02, 1, "L", "arclength of the bend"),
     D("omega", "speed_L_s", neuro.omega.speed_L_s, 0, 100, "L/s", "travel speed of the bend (0 = forward wave speed)"),
@@ -195,6 +197,33 @@ static int parse_events(const char *v, neuro_def *nd, char *msg, size_t msglen) 
     return 0;
 }
 
+/* "k1, k2, ..." (commas or spaces; empty: no knots) into a wave's amplitude profile. */
+static int parse_profile(const char *v, neuro_wave_def *w, double lo, double hi, char *msg, size_t msglen) {
+    double k[NEURO_MAX_KNOTS];
+    int n = 0;
+    const char *p = v;
+    for (;;) {
+        while (*p && (isspace((unsigned char)*p) || *p == ',')) p++;
+        if (!*p) break;
+        char *end;
+        errno = 0;
+        double d = strtod(p, &end);
+        if (end == p || errno == ERANGE || !isfinite(d) || (*end && !isspace((unsigned char)*end) && *end != ',')) {
+            snprintf(msg, msglen, "knot %d is not a number", n + 1);
+            return -1;
+        }
+        if (n >= NEURO_MAX_KNOTS) { snprintf(msg, msglen, "more than %d knots", NEURO_MAX_KNOTS); return -1; }
+        if (!(d >= lo && d <= hi)) { snprintf(msg, msglen, "knot %d: %g is out of range [%g, %g]", n + 1, d, lo, hi); return -1; }
+        k[n++] = d;
+        p = end;
+    }
+    if (n == 1) { snprintf(msg, msglen, "one knot: give 2..%d (or none for the tail_ratio line)", NEURO_MAX_KNOTS); return -1; }
+    w->nknots = n;
+    memset(w->knots, 0, sizeof w->knots);
+    memcpy(w->knots, k, sizeof(double) * (size_t)n);
+    return 0;
+}
+
 /* Set key k from text v; on error writes the reason (without place) to msg. */
 static int set_value(scene *sc, const key_def *k, const char *v, char *msg, size_t msglen) {
     char *base = (char *)sc + k->off;
@@ -268,6 +297,8 @@ static int set_value(scene *sc, const key_def *k, const char *v, char *msg, size
         return 0;
     case K_EVENTS:
         return parse_events(v, (neuro_def *)base, msg, msglen);
+    case K_PROFILE:
+        return parse_profile(v, (neuro_wave_def *)base, k->lo, k->hi, msg, msglen);
     case K_MEDIUM: {
         if (!*v) { /* empty: no medium, the drag keys as given */
             base[0] = 0;
@@ -510,6 +541,19 @@ static void value_text(wc_buf *b, const scene *sc, const key_def *k) {
     case K_QUAD: {
         sim_drag_quadrature q = *(const sim_drag_quadrature *)base;
         wc_buf_puts(b, q == SIM_QUAD_SEGMENT ? "segment" : q == SIM_QUAD_SMOOTH ? "smooth" : "reference");
+        break;
+    }
+    case K_PROFILE: {
+        const neuro_wave_def *w = (const neuro_wave_def *)base;
+        for (int i = 0; i < w->nknots; i++) { /* the shortest text that reads back exactly (an INI
+                                                  line holds at most 199 characters) */
+            char t[32];
+            for (int p = 1; p <= 17; p++) {
+                snprintf(t, sizeof t, "%.*g", p, w->knots[i]);
+                if (strtod(t, NULL) == w->knots[i]) break;
+            }
+            wc_buf_printf(b, "%s%s", i ? ", " : "", t);
+        }
         break;
     }
     case K_EVENTS: {

@@ -234,8 +234,19 @@ static void t_round_trip_prescribed(void **state) {
     assert_int_equal(r.direction, 1);
     expect_within("frequency_hz", r.frequency_hz, 0.36, 0.05);
     expect_within("wavelength_L", r.wavelength_L, 0.72, 0.05);
-    expect_within("amplitude_per_L (head)", r.amplitude_per_L, 7.4, 0.05);
-    expect_within("tail amplitude_per_L", r.amplitude_per_L * r.tail_ratio, 7.4 * 0.7, 0.05);
+    /* the drive's amplitude profile: its least-squares line through the knots is the true line
+     * 7.4 (1 - 0.3 s) /L at s = 0.1 and 0.9 (the knots one by one are not all determined: the
+     * body's stiffness spreads a knot's bend over its neighbours, so drives that differ by a few
+     * per cent knot to knot give the same gait within the tolerance) */
+    double S = 0, Ss = 0, Sss = 0, Sa = 0, Ssa = 0;
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) {
+        double sk = CALIBRATE_KNOT_S(k), a = r.amplitude_per_L * r.knots[k];
+        print_message("  drive at s = %.1f: %.3f /L (true %.3f)\n", sk, a, 7.4 * (1 - 0.3 * sk));
+        S += 1, Ss += sk, Sss += sk * sk, Sa += a, Ssa += sk * a;
+    }
+    double slope = (S * Ssa - Ss * Sa) / (S * Sss - Ss * Ss), icpt = (Sa - slope * Ss) / S;
+    expect_within("drive line at s = 0.1", icpt + 0.1 * slope, 7.4 * 0.97, 0.05);
+    expect_within("drive line at s = 0.9", icpt + 0.9 * slope, 7.4 * 0.73, 0.05);
     /* the fitted scene as written: its gait */
     calibrate_gait g;
     gait_of(&r.sc, &g);
@@ -275,9 +286,9 @@ static void t_round_trip_default_scene(void **state) {
     expect_within("frequency_hz", g.kin.frequency_hz, target.kin.frequency_hz, 0.05);
     expect_within("wavelength_body_lengths", g.kin.wavelength_body_lengths, target.kin.wavelength_body_lengths, 0.05);
     expect_within("head amplitude (profile)", g.amp_head_per_L, target.amp_head_per_L, 0.05);
-    /* the proprioceptive worm's amplitude falls off towards the tail faster than the linear
-     * drive profile can follow (the body's own stiffness keeps the simulated tail bending), and
-     * with it the body-average amplitude */
+    /* the proprioceptive worm's amplitude falls off towards the tail faster than a prescribed
+     * wave can follow even with its drive there near zero (the body's own stiffness and the
+     * wave ahead keep the simulated tail bending) */
     double ca = g.kin.curvature_amplitude_per_L / target.kin.curvature_amplitude_per_L - 1;
     if (fabs(ca) <= 0.05)
         expect_within("curvature_amplitude_per_L", g.kin.curvature_amplitude_per_L,
@@ -290,8 +301,16 @@ static void t_round_trip_default_scene(void **state) {
     if (fabs(tail) <= 0.05) expect_within("tail amplitude (profile)", g.amp_tail_per_L, target.amp_tail_per_L, 0.05);
     else
         print_message("SKIP (known gap): calibrate: tail curvature amplitude of the proprioceptive worm %.3g vs %.3g /L "
-                      "(%+.1f %%): a linear drive profile\n",
-                      g.amp_tail_per_L, target.amp_tail_per_L, 100 * tail);
+                      "(%+.1f %%): the fitted drive at s = 0.9 is %.3g of the head's, and even so the prescribed wave "
+                      "bends the tail more than the proprioceptive worm's own tail bends\n",
+                      g.amp_tail_per_L, target.amp_tail_per_L, 100 * tail, r.knots[CALIBRATE_NKNOTS - 1]);
+    for (int k = 0; k < CALIBRATE_NKNOTS; k++) {
+        char what[64];
+        snprintf(what, sizeof what, "amplitude at s = %.1f", CALIBRATE_KNOT_S(k));
+        double e = g.knot_per_L[k] / target.knot_per_L[k] - 1;
+        if (k < CALIBRATE_NKNOTS - 1 || fabs(e) <= 0.05) expect_within(what, g.knot_per_L[k], target.knot_per_L[k], 0.05);
+        else print_message("SKIP (known gap): %s %.3g vs %.3g /L (%+.1f %%)\n", what, g.knot_per_L[k], target.knot_per_L[k], 100 * e);
+    }
     print_message("  (not fitted) mean speed %.4g vs %.4g um/s (%+.1f %%)\n", g.kin.mean_speed_um_s,
                   target.kin.mean_speed_um_s, 100 * (g.kin.mean_speed_um_s / target.kin.mean_speed_um_s - 1));
     calibrate_gait_free(&g);
@@ -522,13 +541,48 @@ static void t_timeline_real(void **state) {
     calibrate_gait_free(&target);
 }
 
+/* The drive's amplitude profile key: parsed, written and read back exactly; bad lists refused. */
+static void t_profile_key(void **state) {
+    (void)state;
+    scene *sc = malloc(sizeof *sc), *back = malloc(sizeof *back);
+    scene_default(sc);
+    char err[512] = "";
+    assert_int_equal(sc->neuro.forward.nknots, 0);
+    set_or_fail(sc, "forward.profile=1, 0.5 0.123456789012345678");
+    assert_int_equal(sc->neuro.forward.nknots, 3);
+    assert_true(sc->neuro.forward.knots[1] == 0.5);
+    const char *bad[] = {"forward.profile=1", "forward.profile=1, 20", "forward.profile=1, x",
+                         "forward.profile=1,1,1,1,1,1,1,1,1,1,1,1"};
+    for (int i = 0; i < 4; i++) {
+        int rc = scene_set(sc, bad[i], err, sizeof err);
+        print_message("%s -> %s\n", bad[i], err);
+        assert_int_not_equal(rc, WC_OK);
+        assert_non_null(strstr(err, "forward.profile"));
+    }
+    const char *path = tu_tmppath("profile.scene");
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    assert_int_equal(scene_write(sc, f), 0);
+    fclose(f);
+    scene_default(back);
+    int rc = scene_load(path, back, err, sizeof err);
+    if (rc) print_message("%s\n", err);
+    assert_int_equal(rc, WC_OK);
+    assert_int_equal(back->neuro.forward.nknots, 3);
+    for (int k = 0; k < 3; k++) assert_true(back->neuro.forward.knots[k] == sc->neuro.forward.knots[k]);
+    assert_int_equal(back->neuro.reversal.nknots, 0);
+    unlink(path);
+    free(sc);
+    free(back);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_eigen_amplitudes_known), cmocka_unit_test(t_eigen_amplitudes_real),
         cmocka_unit_test(t_distributions),          cmocka_unit_test(t_round_trip_prescribed),
         cmocka_unit_test(t_round_trip_default_scene), cmocka_unit_test(t_cli),
         cmocka_unit_test(t_cb4853),                 cmocka_unit_test(t_timeline_simulated),
-        cmocka_unit_test(t_timeline_real),
+        cmocka_unit_test(t_timeline_real),          cmocka_unit_test(t_profile_key),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
