@@ -11,6 +11,8 @@
  *     (drag.quadrature = smooth, the continuum limit) the predictor's 49-point central differences
  *     see a tangent-angle amplitude (kh)^2/6 = 0.7 % too small, predict 0.8 % too fast at the true
  *     K, and, because the slip saturates in K, fit K = 40 about 8 % low.
+ *   - forward.scene's own proprioceptive gait: K = 3, 10 within 3 %; K = 40, 100 biased high at
+ *     30 fps by the predictor's frame interval (tested to fall with it), not by the simulator.
  * Each 10 s run takes about 0.1 s (25 segments) or 0.5 s (49 segments at 120 fps). */
 #define _DEFAULT_SOURCE
 #include <math.h>
@@ -22,6 +24,9 @@
 #include "scenes/scene.h"
 #include "sim/sim.h"
 #include "testutil.h"
+
+/* 1: simulate forward.scene's own (proprioceptive) gait and body, not the pinned prescribed wave */
+static int g_scene_gait = 0;
 
 /* simulate forward.scene at ratio K with extra settings */
 static void simulate(double K, const char *const *sets, int nsets, sim_recording *r, double *fps) {
@@ -36,7 +41,7 @@ static void simulate(double K, const char *const *sets, int nsets, sim_recording
      * and its irregular first cycles leave the K = 3 path 2.5 % off */
     const char *pin[] = {"proprio.enabled=0", "body.stiffness_Nm2=1e-13", "muscle.max_curvature_per_L=20",
                          "run.duration_s=10"};
-    for (int i = 0; i < 4; i++) assert_int_equal(scene_set(&sc, pin[i], err, sizeof err), WC_OK);
+    for (int i = 0; i < 4 && !g_scene_gait; i++) assert_int_equal(scene_set(&sc, pin[i], err, sizeof err), WC_OK);
     for (int i = 0; i < nsets; i++) assert_int_equal(scene_set(&sc, sets[i], err, sizeof err), WC_OK);
     sim_model *m = NULL;
     int rc = scene_build(&sc, &m, err, sizeof err);
@@ -140,11 +145,47 @@ static void t_continuum_tangent_is_fitted_low(void **state) {
     assert_true(fabs(k_error(40, ref, 1, "drag.quadrature = reference:")) < 0.03);
 }
 
+/* forward.scene's own proprioceptive gait: K = 3 and 10 come back within 3 % at the default
+ * resolution, K = 40 and 100 do not (+7.6 %, +24 %), and the cause is the predictor's frame
+ * interval, not the simulator: the simulator's step made 4x finer changes the fitted K by less
+ * than 5 % (K = 40: +1.3 %, 100: +3.9 %), the frames written 8x more often (240 fps) bring it within 5 % and at least halve the
+ * error. The reference's frame-by-frame scheme (the default of `predict`, which reproduces the
+ * paper) pairs each frame pair's velocities with the later frame's tangents: a first-order error
+ * in the frame interval, small for the smooth prescribed wave (K = 100: -0.3 %) and large for the
+ * proprioceptive units' switching, where the slip is also near saturation in K (so a small speed
+ * error is a large K error). */
+static void t_k_proprioceptive_gait(void **state) {
+    (void)state;
+    g_scene_gait = 1;
+    const double Ks[] = {3, 10, 40, 100};
+    for (int i = 0; i < 4; i++) {
+        double K = Ks[i];
+        double e30 = k_error(K, NULL, 0, "proprioceptive, 30 fps:");
+        if (K <= 10) {
+            assert_true(fabs(e30) < 0.03);
+            continue;
+        }
+        if (fabs(e30) >= 0.03)
+            print_message("SKIP (known gap): sim <-> predict: K = %g of the proprioceptive gait fitted %+.1f %% at 30 fps "
+                          "(the predictor's frame-by-frame scheme)\n",
+                          K, 100 * e30);
+        const char *fine_dt[] = {"run.dt_s=0.00416666666666667"};
+        double edt = k_error(K, fine_dt, 1, "proprioceptive, sim step / 4:");
+        assert_true(fabs(edt - e30) < 0.05);
+        const char *fps240[] = {"run.fps=240"};
+        double e240 = k_error(K, fps240, 1, "proprioceptive, 240 fps:");
+        assert_true(fabs(e240) < 0.05);
+        assert_true(fabs(e240) <= 0.5 * fabs(e30) || fabs(e30) < 0.03);
+    }
+    g_scene_gait = 0;
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_k_recovered_at_default_resolution),
         cmocka_unit_test(t_k_recovered_converged),
         cmocka_unit_test(t_continuum_tangent_is_fitted_low),
+        cmocka_unit_test(t_k_proprioceptive_gait),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
