@@ -385,6 +385,28 @@ static void t_cli(void **state) {
     snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' --tolerance 2 2>&1", tu_cli(), rundir);
     assert_int_equal(tu_run(cmd, &out), 2);
     free(out);
+    /* --window: a given window is used and reported; malformed ones are usage errors (2), one
+     * outside the recording a one-line error (1), nothing written */
+    snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' --window 2:10 -o '%s' --json 2>&1", tu_cli(), rundir, fitted);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    assert_non_null(strstr(out, "\"mode\":\"given\""));
+    assert_true(fabs(json_num(out, "t0_s") - 2) < 0.05 && fabs(json_num(out, "t1_s") - 10) < 0.05);
+    free(out);
+    unlink(fitted);
+    const char *badw[] = {"5", "5:", ":5", "7:3", "a:b", "1:2x"};
+    for (int i = 0; i < 6; i++) {
+        snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' --window '%s' -o '%s' 2>&1", tu_cli(), rundir, badw[i],
+                 fitted);
+        assert_int_equal(tu_run(cmd, &out), 2);
+        assert_non_null(strstr(out, "--window"));
+        free(out);
+    }
+    snprintf(cmd, sizeof cmd, "'%s' calibrate '%s/worm.wcon' --window 50:60 -o '%s' 2>&1", tu_cli(), rundir, fitted);
+    assert_int_equal(tu_run(cmd, &out), 1);
+    assert_non_null(strstr(out, "not inside the recording"));
+    assert_true(strchr(out, '\n') == out + strlen(out) - 1);
+    free(out);
+    assert_false(tu_exists(fitted));
     snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s'", rundir, rundir2);
     tu_run(cmd, NULL);
     unlink(scene_path);
