@@ -1,8 +1,8 @@
 /* cli_table.c — table-driven command-line parsing and help (see cli_table_priv.h). */
 #define _POSIX_C_SOURCE 200809L
 #include "app/cli_table_priv.h"
+#include "base/base.h"
 
-#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -20,26 +20,6 @@ int cli_usage_error(const char *cmd, const char *fmt, ...) {
         if (*p == '\n' || *p == '\r') *p = ' ';
     fprintf(stderr, "wormcrawl %s: %s (see 'wormcrawl %s --help')\n", cmd, msg, cmd);
     return CLI_EXIT_USAGE;
-}
-
-int cli_parse_double(const char *s, double *out) {
-    if (!s || !*s) return -1;
-    errno = 0;
-    char *end = NULL;
-    double v = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) return -1;
-    *out = v;
-    return 0;
-}
-
-int cli_parse_int(const char *s, int lo, int hi, int *out) {
-    if (!s || !*s) return -1;
-    errno = 0;
-    char *end = NULL;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi) return -1;
-    *out = (int)v;
-    return 0;
 }
 
 /* ---- matching ------------------------------------------------------------------------------ */
@@ -124,14 +104,14 @@ static int store(const cli_cmd *c, const cli_opt *o, const char *as, const char 
         return 0;
     case CLI_INT: {
         int x;
-        if (cli_parse_int(v, (int)fmax(o->lo, INT_MIN), (int)fmin(o->hi, INT_MAX), &x) != 0)
+        if (wc_parse_int(v, (int)fmax(o->lo, INT_MIN), (int)fmin(o->hi, INT_MAX), &x) != 0)
             return cli_usage_error(c->name, "%s: expected %s, got '%s'", as, want, v);
         *(int *)field = x;
         return 0;
     }
     case CLI_DOUBLE: {
         double x;
-        int ok = cli_parse_double(v, &x) == 0;
+        int ok = wc_parse_double(v, &x) == 0;
         if (ok) ok = (o->flags & CLI_LO_OPEN) ? x > o->lo : x >= o->lo;
         if (ok) ok = (o->flags & CLI_HI_OPEN) ? x < o->hi : x <= o->hi;
         if (!ok) return cli_usage_error(c->name, "%s: expected %s, got '%s'", as, want, v);
@@ -152,8 +132,8 @@ static int store(const cli_cmd *c, const cli_opt *o, const char *as, const char 
         if (ok) {
             memcpy(a, v, (size_t)(x - v));
             a[x - v] = 0;
-            ok = cli_parse_int(a, (int)o->lo, (int)o->hi, &wh[0]) == 0 &&
-                 cli_parse_int(x + 1, (int)o->lo, (int)o->hi, &wh[1]) == 0;
+            ok = wc_parse_int(a, (int)o->lo, (int)o->hi, &wh[0]) == 0 &&
+                 wc_parse_int(x + 1, (int)o->lo, (int)o->hi, &wh[1]) == 0;
         }
         if (!ok) {
             if (!o->expect) snprintf(want, sizeof want, "WxH with %g..%g pixels each", o->lo, o->hi);

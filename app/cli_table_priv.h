@@ -113,10 +113,7 @@ void cli_help(const cli_cmd *c, FILE *f);
 /* Print "wormcrawl CMD: <message> (see 'wormcrawl CMD --help')" on stderr as one line and
  * return CLI_EXIT_USAGE. */
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-/* Parse a finite double; 0 on success, -1 otherwise. */
-int cli_parse_double(const char *s, double *out);
-/* Parse a decimal int in [lo, hi]; 0 on success, -1 otherwise. */
-int cli_parse_int(const char *s, int lo, int hi, int *out);
+/* Numbers in option values: wc_parse_int / wc_parse_double (base/base.h). */
 
 /* Row builders: CLI_OPT(kind-specific) rows read better with designated initialisers, e.g.
  *   {"--frames", NULL, "N", CLI_INT, offsetof(opts, frames), 2, INT_MAX, .help = "..."} */

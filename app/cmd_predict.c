@@ -43,7 +43,7 @@ static int parse_fit_or_value(const char *v, int *fit, double *x, const char *wh
         *fit = 1;
         return 0;
     }
-    if (cli_parse_double(v, x) == 0 && *x > 0) {
+    if (wc_parse_double(v, x) == 0 && *x > 0) {
         *fit = 0;
         return 0;
     }
@@ -69,7 +69,7 @@ static const int k_schemes[] = {RFT_TIME_MIDPOINT, RFT_TIME_REFERENCE};
 /* "--agar PCT": within Rabets et al.'s table */
 static int opt_agar(void *f, const char *v, char *msg, size_t n) {
     double *x = f;
-    if (cli_parse_double(v, x) != 0 || rft_power_agar(*x, NULL, NULL, 0) != WC_OK) {
+    if (wc_parse_double(v, x) != 0 || rft_power_agar(*x, NULL, NULL, 0) != WC_OK) {
         snprintf(msg, n, "expected an agar concentration in %% within 1..6 (Rabets et al. 2014), got '%s'", v);
         return -1;
     }
@@ -82,7 +82,7 @@ static int opt_substeps(void *f, const char *v, char *msg, size_t n) {
         *x = 0;
         return 0;
     }
-    if (cli_parse_int(v, 1, 100000, x) == 0) return 0;
+    if (wc_parse_int(v, 1, 100000, x) == 0) return 0;
     snprintf(msg, n, "expected 'auto' or a number of steps 1..100000, got '%s'", v);
     return -1;
 }

@@ -30,7 +30,7 @@ static int opt_msaa(void *field, const char *v, char *msg, size_t n) {
     int x;
     /* 0, 2, 4: what every OSMesa build offers (Mesa's software rasteriser stops at 4 samples:
      * 8 passed here once, then failed after the input was read) */
-    if (cli_parse_int(v, 0, 4, &x) != 0 || x == 1 || x == 3) {
+    if (wc_parse_int(v, 0, 4, &x) != 0 || x == 1 || x == 3) {
         snprintf(msg, n, "expected 0, 2 or 4, got '%s'", v);
         return -1;
     }

@@ -274,6 +274,11 @@ double wc_nice(double x, unsigned flags);
 /* A byte count: a number with an optional k/M/G/T suffix (powers of 1024; "B" / "iB" may follow),
  * or "auto" (0). WC_OK, or WC_EARG for anything else (nothing under 1 byte, no NaN). */
 int wc_parse_size(const char *value, size_t *out);
+/* A whole decimal number in [lo, hi] (the whole text: no sign-only, no trailing characters, no
+ * overflow). WC_OK with *out set, or WC_EARG with *out untouched. */
+int wc_parse_int(const char *s, int lo, int hi, int *out);
+/* A finite number (strtod's syntax, the whole text). WC_OK with *out set, or WC_EARG untouched. */
+int wc_parse_double(const char *s, double *out);
 
 #ifdef __cplusplus
 }

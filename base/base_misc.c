@@ -103,6 +103,28 @@ int wc_fmt_num(char *buf, double v) {
     return k;
 }
 
+/* ---- numbers -------------------------------------------------------------------------------- */
+
+int wc_parse_int(const char *s, int lo, int hi, int *out) {
+    if (!s || !*s) return WC_EARG;
+    errno = 0;
+    char *end = NULL;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi) return WC_EARG;
+    *out = (int)v;
+    return WC_OK;
+}
+
+int wc_parse_double(const char *s, double *out) {
+    if (!s || !*s) return WC_EARG;
+    errno = 0;
+    char *end = NULL;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) return WC_EARG;
+    *out = v;
+    return WC_OK;
+}
+
 /* ---- sizes ----------------------------------------------------------------------------------- */
 
 int wc_parse_size(const char *value, size_t *out) {

@@ -3,22 +3,10 @@
 #include "batch/batch.h"
 #include "base/base.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-/* A decimal int in [lo, hi]; 0 or -1. */
-static int parse_int(const char *s, int lo, int hi, int *out) {
-    if (!s || !*s) return -1;
-    errno = 0;
-    char *end = NULL;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi) return -1;
-    *out = (int)v;
-    return 0;
-}
 
 /* ---- shards ------------------------------------------------------------------------------ */
 
@@ -43,7 +31,7 @@ int batch_shard_parse(const char *s, batch_shard *sh, char *err, size_t errlen) 
     memcpy(kk, s, (size_t)(slash - s));
     kk[slash - s] = 0;
     int n = 0, k = 0;
-    if (parse_int(slash + 1, 1, 1000000, &n) != 0 || parse_int(kk, 0, n, &k) != 0) {
+    if (wc_parse_int(slash + 1, 1, 1000000, &n) != 0 || wc_parse_int(kk, 0, n, &k) != 0) {
         snprintf(err, errlen, "expected K/N with N >= 1 and K in 0..N, got '%s'", s);
         return -1;
     }

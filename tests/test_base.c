@@ -484,12 +484,43 @@ static void t_paths_nice_buf(void **st) {
     assert_true(t1 >= t0);
 }
 
+/* wc_parse_int / wc_parse_double: the CLI's and batch's number parser. The whole text or nothing,
+ * bounds inclusive, *out untouched on refusal. */
+static void t_parse_numbers(void **state) {
+    (void)state;
+    int i = 7;
+    assert_int_equal(wc_parse_int("42", 0, 100, &i), WC_OK);
+    assert_int_equal(i, 42);
+    assert_int_equal(wc_parse_int("-3", -3, 3, &i), WC_OK);
+    assert_int_equal(i, -3);
+    assert_int_equal(wc_parse_int("100", 0, 100, &i), WC_OK); /* hi included */
+    i = 7;
+    const char *bad_int[] = {"", "x", "4x", "4 ", " ", "-", "1.5", "101", "-4", "99999999999999999999"};
+    for (size_t k = 0; k < sizeof bad_int / sizeof bad_int[0]; k++) {
+        int lo = k == 9 ? -2147483647 : k == 8 ? -3 : 0;
+        assert_int_equal(wc_parse_int(bad_int[k], lo, 100, &i), WC_EARG);
+        assert_int_equal(i, 7);
+    }
+    assert_int_equal(wc_parse_int(NULL, 0, 1, &i), WC_EARG);
+    double d = 7;
+    assert_int_equal(wc_parse_double("2.5e-3", &d), WC_OK);
+    assert_true(d == 2.5e-3);
+    assert_int_equal(wc_parse_double("-0.5", &d), WC_OK);
+    assert_true(d == -0.5);
+    d = 7;
+    const char *bad_dbl[] = {"", "x", "1e", "2.5mm", "nan", "inf", "1e999", "1 "};
+    for (size_t k = 0; k < sizeof bad_dbl / sizeof bad_dbl[0]; k++) {
+        assert_int_equal(wc_parse_double(bad_dbl[k], &d), WC_EARG);
+        assert_true(d == 7);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_error_format), cmocka_unit_test(t_json_writer),   cmocka_unit_test(t_json_numbers),
         cmocka_unit_test(t_json_errors),  cmocka_unit_test(t_json_embed),    cmocka_unit_test(t_txn_commit_abort),
         cmocka_unit_test(t_txn_failed_commit), cmocka_unit_test(t_txn_special), cmocka_unit_test(t_csv),
-        cmocka_unit_test(t_paths_nice_buf),
+        cmocka_unit_test(t_paths_nice_buf), cmocka_unit_test(t_parse_numbers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
