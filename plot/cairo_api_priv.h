@@ -1,8 +1,7 @@
 /* cairo_api_priv.h — the cairo entry points plot/ calls (plot_path.c, plot_sweep.c), from a table
  * that plot_cairo_load() fills with dlopen on first use (base/base_dl_priv.h says why and how):
- * include this instead of <cairo.h>, and call plot_cairo_load() at the gates (plot_write_png and
- * every plot_*_png: its first line) before any call; page() in plot_sweep.c opens it too when a
- * figure forgot its gate (and exits with the message when it cannot). Linked, cairo with
+ * include this instead of <cairo.h>, and every figure reaches cairo through plot_page_open() (plot_page.c),
+ * which opens it on first use: nothing is called before that returns 0. Linked, cairo with
  * fontconfig, freetype, pixman and X11's client libraries cost every process ~1.7 million
  * instructions and ~17 shared libraries at start-up (BENCHMARKS.md, start-up).
  * A new cairo call needs its name in PLOT_CAIRO_SYMS and a #define line below; until both are
@@ -63,6 +62,15 @@ extern int plot_cairo_ready; /* 1 once plot_cairo_load has filled the table */
 
 /* Open cairo once per process: 0, or -1 with a one-line message in err. Thread-safe. */
 int plot_cairo_load(char *err, size_t errlen);
+
+/* Every figure's entry to cairo (plot_page.c): open cairo when it is not yet open, make a W x H
+ * RGB24 image and its context. 0, or -1 with a one-line message in err (then nothing to free). */
+#include <stdio.h>
+int plot_page_open(int W, int H, cairo_surface_t **sf, cairo_t **cr, char *err, size_t errlen);
+/* Write the figure as PNG to f and free the context and image: 0, or -1 with "plot: ..." in err. */
+int plot_page_close(cairo_surface_t *sf, cairo_t *cr, FILE *f, char *err, size_t errlen);
+/* Free a page without writing it (a scratch context, e.g. for measuring text). */
+void plot_page_free(cairo_surface_t *sf, cairo_t *cr);
 
 #ifndef PLOT_CAIRO_NO_REDIRECT
 #define cairo_arc (*plot_cairo.cairo_arc)

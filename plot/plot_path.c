@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
+#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened by plot_page_open */
 
 #define PLOT_PI 3.14159265358979323846
 
@@ -167,11 +167,6 @@ static int occupancy(const plot_fig *fig, const xform *t, double rx, double ry, 
         if (px >= rx && px <= rx + rw && py >= ry && py <= ry + rh) n += 4;
     }
     return n;
-}
-
-static cairo_status_t png_to_file(void *closure, const unsigned char *data, unsigned int len) {
-    return fwrite(data, 1, len, (FILE *)closure) == len ? CAIRO_STATUS_SUCCESS
-                                                        : CAIRO_STATUS_WRITE_ERROR;
 }
 
 static void draw_text(cairo_t *cr, const char *s, double x, double y, double size, int bold,
@@ -456,29 +451,13 @@ int plot_write_png(const plot_fig *fig, FILE *f, char *err, size_t errlen) {
         snprintf(err, errlen, "plot: figure size must be 16..20000 pixels");
         return -1;
     }
-    if (plot_cairo_load(err, errlen)) return -1;
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, fig->width, fig->height);
-    if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
-        snprintf(err, errlen, "plot: cannot create a %dx%d image: %s", fig->width, fig->height,
-                 cairo_status_to_string(cairo_surface_status(s)));
-        cairo_surface_destroy(s);
-        return -1;
-    }
-    cairo_t *cr = cairo_create(s);
+    cairo_surface_t *s;
+    cairo_t *cr;
+    if (plot_page_open(fig->width, fig->height, &s, &cr, err, errlen)) return -1;
     draw(cr, fig);
-    cairo_status_t st = cairo_status(cr);
-    cairo_destroy(cr);
-    if (st == CAIRO_STATUS_SUCCESS) {
-        cairo_surface_flush(s);
-        st = cairo_surface_write_to_png_stream(s, png_to_file, f);
-    }
-    cairo_surface_destroy(s);
+    int rc = plot_page_close(s, cr, f, err, errlen);
     /* release cairo's font caches (and the fontconfig patterns they hold) so leak checkers stay
      * quiet; nothing of cairo is alive at this point */
     cairo_debug_reset_static_data();
-    if (st != CAIRO_STATUS_SUCCESS) {
-        snprintf(err, errlen, "plot: %s", cairo_status_to_string(st));
-        return -1;
-    }
-    return 0;
+    return rc;
 }

@@ -7,13 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened at the gates below */
+#include "plot/cairo_api_priv.h" /* cairo through dlopen: opened by plot_page_open */
 
 #include "sim/sim.h"
-
-static cairo_status_t png_out(void *closure, const unsigned char *data, unsigned int len) {
-    return fwrite(data, 1, len, (FILE *)closure) == len ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
-}
 
 static const double k_colours[6][3] = {{0.80, 0.15, 0.10}, {0.10, 0.35, 0.80}, {0.10, 0.60, 0.20},
                                        {0.60, 0.20, 0.70}, {0.90, 0.55, 0.05}, {0.30, 0.30, 0.30}};
@@ -100,16 +96,12 @@ static void draw_axes(cairo_t *cr, const axes *a, const char *xlabel, const char
     }
 }
 
-/* A white W x H page with a bold title (font size, baseline offset), ready for normal text. */
-static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf) {
-    char lerr[512];
-    if (!plot_cairo_ready && plot_cairo_load(lerr, sizeof lerr)) {
-        /* only a figure without its gate gets here (the gate returns the error to the caller) */
-        fprintf(stderr, "wormcrawl: %s\n", lerr);
-        exit(EXIT_FAILURE);
-    }
-    *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
-    cairo_t *cr = cairo_create(*sf);
+/* A white W x H page with a bold title (font size, baseline offset), ready for normal text;
+ * NULL with the message in err when cairo or the image cannot be had. */
+static cairo_t *page(int W, int H, const char *title, double size, double ty, cairo_surface_t **sf, char *err,
+                     size_t errlen) {
+    cairo_t *cr;
+    if (plot_page_open(W, H, sf, &cr, err, errlen)) return NULL;
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
     cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
@@ -118,18 +110,6 @@ static cairo_t *page(int W, int H, const char *title, double size, double ty, ca
     if (title) text_at(cr, W / 2.0, ty, title, 0.5, 0);
     cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
     return cr;
-}
-
-static int finish(cairo_surface_t *s, cairo_t *cr, FILE *f, char *err, size_t errlen) {
-    cairo_status_t st = cairo_status(cr);
-    cairo_destroy(cr);
-    if (st == CAIRO_STATUS_SUCCESS) st = cairo_surface_write_to_png_stream(s, png_out, f);
-    cairo_surface_destroy(s);
-    if (st != CAIRO_STATUS_SUCCESS) {
-        snprintf(err, errlen, "plot: %s", cairo_status_to_string(st));
-        return -1;
-    }
-    return 0;
 }
 
 enum { P_SLIP, P_SPEED, P_FREQ, P_WAVE };
@@ -298,7 +278,6 @@ static void sweep_panel(cairo_t *cr, double bx0, double by0, double bx1, double 
 
 int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_speed_um_s, int gait,
                    const plot_gait_ref *ref, const char *title, FILE *f, char *err, size_t errlen) {
-    if (plot_cairo_load(err, errlen)) return -1;
     const int W = gait ? 1500 : 800, H = 900;
     double kmin = INFINITY, kmax = -INFINITY;
     for (int i = 0; i < ns; i++)
@@ -313,14 +292,15 @@ int plot_sweep_png(const plot_sweep_series *s, int ns, double psi0, double wave_
         for (int e = 0; e < 2; e++) kmin = fmin(kmin, ref->K[e]), kmax = fmax(kmax, ref->K[e]);
     if (kmax <= kmin * 1.01) kmin /= 2, kmax *= 2;
     cairo_surface_t *sf;
-    cairo_t *cr = page(W, H, title, 16, 14, &sf);
+    cairo_t *cr = page(W, H, title, 16, 14, &sf, err, errlen);
+    if (!cr) return -1;
     for (int p = 0; p < (gait ? 4 : 2); p++) {
         int col = p / 2, row = p % 2;
         double x0 = 90 + col * 750.0, x1 = gait ? x0 + 640 : W - 30.0;
         double y0 = row ? 500 : 60, y1 = row ? 860 : 420;
         sweep_panel(cr, x0, y0, x1, y1, p, s, ns, kmin, kmax, psi0, wave_speed_um_s, ref);
     }
-    return finish(sf, cr, f, err, errlen);
+    return plot_page_close(sf, cr, f, err, errlen);
 }
 
 /* a strain's label: "strain (n, u unbounded, d diverged)" */
@@ -333,12 +313,12 @@ static void strain_label(const plot_strain_bar *b, char *lab, size_t n) {
 
 int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *f, char *err,
                      size_t errlen) {
-    if (plot_cairo_load(err, errlen)) return -1;
     int W = 120 + 28 * (nb > 8 ? nb : 8);
     double bottom = 60; /* below the axes: the rotated labels' height */
     {
-        cairo_surface_t *m = cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1);
-        cairo_t *mc = cairo_create(m);
+        cairo_surface_t *m;
+        cairo_t *mc;
+        if (plot_page_open(1, 1, &m, &mc, err, errlen)) return -1;
         cairo_text_extents_t e;
         if (title) { /* never narrower than the title */
             cairo_select_font_face(mc, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
@@ -354,8 +334,7 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
             cairo_text_extents(mc, lab, &e);
             bottom = fmax(bottom, e.x_advance * sin(M_PI / 2.5) + 30);
         }
-        cairo_destroy(mc);
-        cairo_surface_destroy(m);
+        plot_page_free(m, mc);
     }
     if (bottom > 400) bottom = 400;
     const int H = 390 + (int)ceil(bottom);
@@ -370,7 +349,8 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
     double l0 = floor(log10(lo) - 0.05), l1 = ceil(log10(hi) + 0.05);
     if (l1 <= l0) l1 = l0 + 1;
     cairo_surface_t *sf;
-    cairo_t *cr = page(W, H, title, 15, 12, &sf);
+    cairo_t *cr = page(W, H, title, 15, 12, &sf, err, errlen);
+    if (!cr) return -1;
     axes a = {80, W - 20.0, 50, H - bottom, -0.5, nb - 0.5, l0, l1, 1};
     if (nb == 0) a.x1 = 0.5;
     draw_axes(cr, &a, NULL, "fitted drag ratio K", 0);
@@ -421,11 +401,10 @@ int plot_strains_png(const plot_strain_bar *b, int nb, const char *title, FILE *
         cairo_show_text(cr, lab);
         cairo_restore(cr);
     }
-    return finish(sf, cr, f, err, errlen);
+    return plot_page_close(sf, cr, f, err, errlen);
 }
 
 int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *f, char *err, size_t errlen) {
-    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 480;
     double lo = INFINITY, hi = -INFINITY, t0 = INFINITY, t1 = -INFINITY;
     for (int i = 0; i < n; i++) {
@@ -441,7 +420,8 @@ int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *
     if (l1 <= l0) l1 = l0 + 1;
     const double pad = 0.04 * (t1 - t0);
     cairo_surface_t *sf;
-    cairo_t *cr = page(W, H, title, 15, 12, &sf);
+    cairo_t *cr = page(W, H, title, 15, 12, &sf, err, errlen);
+    if (!cr) return -1;
     axes a = {80, W - 20.0, 50, H - 60.0, t0 - pad, t1 + pad, l0, l1, 1};
     draw_axes(cr, &a, "time (window middle), s", "drag ratio K", 0);
     for (int i = 0; i < n; i++) {
@@ -471,12 +451,11 @@ int plot_window_png(const plot_window_point *p, int n, const char *title, FILE *
             }
         }
     }
-    return finish(sf, cr, f, err, errlen);
+    return plot_page_close(sf, cr, f, err, errlen);
 }
 
 int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE *f, char *err,
                        size_t errlen) {
-    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 800, H = 560;
     const double kcap = 1e4; /* diverged fits (K >= 1e4) are drawn at the right edge */
     double kmin = INFINITY, kmax = -INFINITY, lo = INFINITY, hi = -INFINITY;
@@ -493,7 +472,8 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
     lo = fmin(lo, 1.0), hi = fmax(hi, 1.0);
     if (hi - lo < 0.1) lo -= 0.05, hi += 0.05;
     cairo_surface_t *sf;
-    cairo_t *cr = page(W, H, title, 16, 14, &sf);
+    cairo_t *cr = page(W, H, title, 16, 14, &sf, err, errlen);
+    if (!cr) return -1;
     axes a = {90, W - 30.0, 50, H - 60.0, floor(log10(kmin)) - 0.05, ceil(log10(kmax) + 1e-9) + 0.05,
               lo - 0.06 * (hi - lo), hi + 0.12 * (hi - lo), 0};
     draw_axes(cr, &a, "best-fit drag ratio K (diverged: right edge)", "distance / distance at best fit", 1);
@@ -536,7 +516,7 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
         cairo_set_source_rgb(cr, 0, 0, 0);
         text_at(cr, a.px1 - 110, ly, lab[s], 0, 0.5);
     }
-    return finish(sf, cr, f, err, errlen);
+    return plot_page_close(sf, cr, f, err, errlen);
 }
 
 /* ---- gait against viscosity (gait-sweep.scene) ------------------------------------------- */
@@ -544,10 +524,10 @@ int plot_distances_png(const plot_dist_point *p, int n, const char *title, FILE 
 int plot_gait_png(const plot_gait_point *sim, int n, const plot_gait_point *ref, int nref,
                   const char *ref_label, double band, const char *title, FILE *f, char *err,
                   size_t errlen) {
-    if (plot_cairo_load(err, errlen)) return -1;
     const int W = 1200, H = 460;
     cairo_surface_t *sf;
-    cairo_t *cr = page(W, H, title, 15, 12, &sf);
+    cairo_t *cr = page(W, H, title, 15, 12, &sf, err, errlen);
+    if (!cr) return -1;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < n; i++)
         if (sim[i].mu_mPa_s > 0) { lo = fmin(lo, log10(sim[i].mu_mPa_s)); hi = fmax(hi, log10(sim[i].mu_mPa_s)); }
@@ -617,5 +597,5 @@ int plot_gait_png(const plot_gait_point *sim, int n, const plot_gait_point *ref,
     snprintf(buf, sizeof buf, "%s (bars: +-%.0f %%)", ref_label ? ref_label : "reference", 100 * band);
     cairo_set_source_rgb(cr, 0, 0, 0);
     text_at(cr, 262, H - 30, buf, 0, 0.5);
-    return finish(sf, cr, f, err, errlen);
+    return plot_page_close(sf, cr, f, err, errlen);
 }
