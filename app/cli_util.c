@@ -77,23 +77,9 @@ int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *e
 
 /* ---- JSON on stdout ------------------------------------------------------------------ */
 
-wc_json *cli_json_open(cli_json *c) {
-    memset(c, 0, sizeof *c);
-    wc_json_begin(&c->j, wc_buf_write, &c->b);
-    return &c->j;
-}
-
-char *cli_json_take(cli_json *c) {
-    int rc = wc_json_end(&c->j);
-    char *s = rc == WC_OK ? wc_buf_take(&c->b) : NULL;
-    wc_buf_free(&c->b);
-    return s;
-}
-
 int cli_json_close(cli_json *c, FILE *f) {
-    int rc = wc_json_end(&c->j) == WC_OK ? 0 : -1;
-    if (rc == 0 && (fwrite(c->b.s ? c->b.s : "", 1, c->b.n, f) != c->b.n || fputc('\n', f) == EOF || fflush(f) != 0))
-        rc = -1;
-    wc_buf_free(&c->b);
+    char *s = wc_json_doc_take(c);
+    int rc = s && fputs(s, f) != EOF && fputc('\n', f) != EOF && fflush(f) == 0 ? 0 : -1;
+    free(s);
     return rc;
 }

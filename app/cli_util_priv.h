@@ -96,15 +96,10 @@ int cli_read(const char *path, const cli_rft_opts *o, io_recording *rec, char *e
 
 /* A command's JSON document: base's one writer (wc_json) into memory, printed whole at the end
  * (so a command that fails half-way prints no half document). */
-typedef struct cli_json {
-    wc_json j;
-    wc_buf b;
-} cli_json;
+typedef wc_json_doc cli_json;
 /* Start a document; returns the writer to emit into. */
-wc_json *cli_json_open(cli_json *c);
+#define cli_json_open wc_json_doc_open
 /* The text plus a newline to f, and free; 0, or -1 (misuse or a write error). */
 int cli_json_close(cli_json *c, FILE *f);
-/* The text itself (malloc'd), or NULL (misuse or out of memory); frees the rest. */
-char *cli_json_take(cli_json *c);
 
 #endif

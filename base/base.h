@@ -198,6 +198,15 @@ typedef struct wc_json {
 void wc_json_begin(wc_json *j, wc_write_fn fn, void *ctx);
 /* Flush. WC_OK, WC_EWRITE (fn failed), WC_EARG (misuse, or objects left open). */
 int wc_json_end(wc_json *j);
+/* A JSON text built in memory (metadata fields, a command's document printed whole): open gives
+ * the writer, take ends it and returns the text (malloc'd, "" when empty), or NULL on misuse or
+ * out of memory; either way the buffer is freed. */
+typedef struct wc_json_doc {
+    wc_json j;
+    wc_buf b;
+} wc_json_doc;
+wc_json *wc_json_doc_open(wc_json_doc *d);
+char *wc_json_doc_take(wc_json_doc *d);
 void wc_json_obj(wc_json *j);      /* { */
 void wc_json_obj_end(wc_json *j);  /* } */
 void wc_json_arr(wc_json *j);      /* [ */

@@ -265,3 +265,17 @@ int wc_json_embed(wc_json *j, const char *json) {
     }
     return parses(json, &k_forward, j) ? WC_OK : WC_ENOMEM;
 }
+
+/* ---- documents in memory -------------------------------------------------------------------- */
+
+wc_json *wc_json_doc_open(wc_json_doc *d) {
+    memset(d, 0, sizeof *d);
+    wc_json_begin(&d->j, wc_buf_write, &d->b);
+    return &d->j;
+}
+
+char *wc_json_doc_take(wc_json_doc *d) {
+    char *s = wc_json_end(&d->j) == WC_OK ? wc_buf_take(&d->b) : NULL;
+    wc_buf_free(&d->b);
+    return s;
+}

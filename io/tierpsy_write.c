@@ -187,14 +187,12 @@ static int write_locked(const io_recording *rec, const char *path, const char *n
     }
     {
         /* /experiment_info: {"strain": ...} through the one JSON writer */
-        wc_buf b = {0};
-        wc_json j;
-        wc_json_begin(&j, wc_buf_write, &b);
-        wc_json_obj(&j);
-        wc_json_kstr(&j, "strain", rec->strain[0] ? rec->strain : NULL);
-        wc_json_obj_end(&j);
-        int jr = wc_json_end(&j);
-        char *text = jr == WC_OK ? wc_buf_take(&b) : NULL;
+        wc_json_doc doc;
+        wc_json *j = wc_json_doc_open(&doc);
+        wc_json_obj(j);
+        wc_json_kstr(j, "strain", rec->strain[0] ? rec->strain : NULL);
+        wc_json_obj_end(j);
+        char *text = wc_json_doc_take(&doc);
         if (text) {
             hid_t es = H5Screate(H5S_SCALAR), et = H5Tcopy(H5T_C_S1);
             H5Tset_size(et, strlen(text));
@@ -208,7 +206,6 @@ static int write_locked(const io_recording *rec, const char *path, const char *n
         } else {
             rc = WERR(WC_ENOMEM, "out of memory");
         }
-        wc_buf_free(&b);
     }
 done:
     if (ds >= 0) H5Dclose(ds);

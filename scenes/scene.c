@@ -581,15 +581,14 @@ int scene_write_json(const scene *in, wc_json *j) {
 }
 
 char *scene_json_text(const scene *sc) {
-    wc_buf b = {0};
-    wc_json j;
-    wc_json_begin(&j, wc_buf_write, &b);
-    int rc = scene_write_json(sc, &j);
-    if (wc_json_end(&j) != WC_OK || rc != WC_OK) {
-        wc_buf_free(&b);
+    wc_json_doc doc;
+    int rc = scene_write_json(sc, wc_json_doc_open(&doc));
+    char *s = wc_json_doc_take(&doc);
+    if (rc != WC_OK) {
+        free(s);
         return NULL;
     }
-    return wc_buf_take(&b);
+    return s;
 }
 
 double scene_dt(const scene *sc) {

@@ -103,9 +103,8 @@ int scene_result_write_wcon(const scene *sc, const scene_result *res, const char
     snprintf(protocol, sizeof protocol,
              "simulated by wormcrawl run (ODE body, resistive-force drag): scene %s, %d segments, K = %g", sc->name,
              sim_model_segments(m), sim_model_def(m)->drag.ratio);
-    wc_buf mb = {0};
-    wc_json j, *g = &j;
-    wc_json_begin(g, wc_buf_write, &mb);
+    wc_json_doc doc;
+    wc_json *g = wc_json_doc_open(&doc);
     wc_json_obj(g);
     wc_json_key(g, "protocol"); wc_json_str(g, protocol);
     /* WCON's metadata "media" names what the worm moved in (rft/'s medium table) */
@@ -121,8 +120,7 @@ int scene_result_write_wcon(const scene *sc, const scene_result *res, const char
     wc_json_embed(g, settings); /* null when missing */
     wc_json_obj_end(g);
     wc_json_obj_end(g);
-    char *meta = wc_json_end(g) == WC_OK ? wc_buf_take(&mb) : NULL;
-    wc_buf_free(&mb);
+    char *meta = wc_json_doc_take(&doc);
     if (!meta) {
         free(w.width_um);
         return wc_fail(WC_ENOMEM, err, errlen, "worm.wcon: out of memory");

@@ -515,12 +515,35 @@ static void t_parse_numbers(void **state) {
     }
 }
 
+/* wc_json_doc: a JSON text in memory; the text once whole, NULL after misuse. */
+static void t_json_doc(void **state) {
+    (void)state;
+    wc_json_doc d;
+    wc_json *j = wc_json_doc_open(&d);
+    wc_json_obj(j);
+    wc_json_kstr(j, "name", "a \"b\"");
+    wc_json_knum(j, "x", 0.25);
+    wc_json_obj_end(j);
+    char *s = wc_json_doc_take(&d);
+    assert_non_null(s);
+    assert_string_equal(s, "{\"name\":\"a \\\"b\\\"\",\"x\":0.25}");
+    free(s);
+    j = wc_json_doc_open(&d);
+    wc_json_obj(j); /* left open: misuse */
+    assert_null(wc_json_doc_take(&d));
+    wc_json_doc_open(&d); /* nothing written: the empty text */
+    s = wc_json_doc_take(&d);
+    assert_non_null(s);
+    assert_string_equal(s, "");
+    free(s);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_error_format), cmocka_unit_test(t_json_writer),   cmocka_unit_test(t_json_numbers),
         cmocka_unit_test(t_json_errors),  cmocka_unit_test(t_json_embed),    cmocka_unit_test(t_txn_commit_abort),
         cmocka_unit_test(t_txn_failed_commit), cmocka_unit_test(t_txn_special), cmocka_unit_test(t_csv),
-        cmocka_unit_test(t_paths_nice_buf), cmocka_unit_test(t_parse_numbers),
+        cmocka_unit_test(t_paths_nice_buf), cmocka_unit_test(t_parse_numbers), cmocka_unit_test(t_json_doc),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
