@@ -311,7 +311,8 @@ static PyObject *py_predict(PyObject *self, PyObject *args, PyObject *kw) {
         !put_f(d, "phi_lo", p->phi_lo) && !put_f(d, "phi_hi", p->phi_hi) &&
         !put_f(d, "undulation_period_s", p->period_s) && !put_i(d, "interval_blocks", p->nblocks) &&
         !put_f(d, "ratio_robust_estimate", robust ? ri.estimate : NAN) &&
-        !put_f(d, "ratio_robust_lo", robust ? rr.lo : NAN) && !put_f(d, "ratio_robust_hi", robust ? rr.hi : NAN)) {
+        !put_f(d, "ratio_robust_lo", robust ? rr.lo : NAN) && !put_f(d, "ratio_robust_hi", robust ? rr.hi : NAN) &&
+        !put_f(d, "noise_um", robust ? ri.noise_um : NAN)) {
         result = d;
         d = NULL;
     }

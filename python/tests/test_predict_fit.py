@@ -106,6 +106,43 @@ def test_robust_estimator_is_less_biased_by_noise():
     assert noisy["K_robust_lo"] <= noisy["K_robust_estimate"] <= noisy["K_robust_hi"]
 
 
+def test_predict_robust_estimator_matches_the_cli(tmp_path):
+    """predict(estimator='robust') is the CLI's predict --estimator robust: the same robust K,
+    estimate, interval and noise on the same noisy file; the path itself stays the reference
+    objective's; the reference estimator leaves the robust fields empty."""
+    x, y, t = wave_worm(slip=0.7, nframes=600)
+    rng = np.random.default_rng(11)
+    write_csv(tmp_path / "w.csv", x + rng.normal(0, 2, x.shape), y + rng.normal(0, 2, y.shape), t)
+    p = wc.predict(tmp_path / "w.csv", estimator="robust")
+    ref = wc.predict(tmp_path / "w.csv")
+    assert p.estimator == "robust" and ref.estimator == "reference"
+    assert p.ratio == ref.ratio  # the predicted path is the reference objective's
+    np.testing.assert_array_equal(p.pred_x, ref.pred_x)
+    assert np.isfinite(p.ratio_robust) and p.ratio_robust_lo <= p.ratio_robust <= p.ratio_robust_hi
+    assert p.ratio_robust == p.ratio_robust_estimate
+    assert 0.5 < p.noise_um < 5  # 2 um per coordinate was added
+    for k in ("ratio_robust", "ratio_robust_estimate", "ratio_robust_lo", "ratio_robust_hi", "noise_um"):
+        assert np.isnan(getattr(ref, k)), k
+    assert "ratio_robust" in p.summary()
+    with pytest.raises(ValueError):
+        wc.predict(tmp_path / "w.csv", estimator="median")
+    with pytest.raises(ValueError):
+        wc.predict(tmp_path / "w.csv", model="power", estimator="robust")
+    cli = os.environ.get("WC_CLI")
+    if not cli:
+        pytest.skip("SKIP: WC_CLI (the wormcrawl binary) not set")
+    j = json.loads(subprocess.run([cli, "predict", str(tmp_path / "w.csv"), "--estimator", "robust", "--json"],
+                                  check=True, capture_output=True, text=True).stdout)
+    assert rel(j["ratio_robust"], p.ratio_robust) < 1e-12
+    assert rel(j["ratio_robust_estimate"], p.ratio_robust_estimate) < 1e-12
+    assert rel(j["ratio_robust_lo"], p.ratio_robust_lo) < 1e-12
+    if j["ratio_robust_hi_bounded"]:
+        assert rel(j["ratio_robust_hi"], p.ratio_robust_hi) < 1e-12
+    else:
+        assert p.ratio_robust_hi == float("inf")
+    assert rel(j["noise_um"], p.noise_um) < 1e-12
+
+
 def test_reference_objective_and_fit_cb4853():
     """Crawl_Model's RBM_SDseg at the fixture's K values and its fminbnd fit, through the whole
     Python path (file -> preprocessing -> RFT), as README's agreement table states."""

@@ -150,15 +150,23 @@ class Prediction:
     (the normalising body length), dt_s; ratio_lo, ratio_hi (phi_lo, phi_hi for the power law):
     the fitted parameter's 95 % interval (NaN when it was given or the recording is too short;
     hi = inf: no upper bound), undulation_period_s and interval_blocks (its calibration).
+    estimator: 'reference' or 'robust'; with 'robust' (predict(estimator='robust'), the CLI's
+    --estimator robust) also ratio_robust (the noise-robust K, NaN when the data do not
+    determine it to 10 %: "cannot tell"), ratio_robust_estimate (given even then),
+    ratio_robust_lo, ratio_robust_hi (its 95 % interval; hi = inf: "K > lo"), diverged_robust
+    and noise_um (the tracking noise estimated from the data); NaN / False otherwise.
     summary() gives the scalars as a dict."""
 
     _ARRAYS = ("frame", "segment", "t", "obs_x", "obs_y", "pred_x", "pred_y", "pred_theta")
     _SCALARS = ("model", "ratio", "phi", "diverged", "fit_error", "fit_evals", "obs_distance_um",
                 "pred_distance_um", "frames", "segments", "nonconverged", "frames_filled",
                 "frames_dropped", "length_um", "dt_s", "ratio_lo", "ratio_hi", "phi_lo", "phi_hi",
-                "undulation_period_s", "interval_blocks")
+                "undulation_period_s", "interval_blocks", "estimator", "ratio_robust",
+                "ratio_robust_estimate", "ratio_robust_lo", "ratio_robust_hi", "diverged_robust",
+                "noise_um")
 
-    def __init__(self, d):
+    def __init__(self, d, estimator="reference"):
+        d = dict(d, estimator=estimator)
         for k in self._ARRAYS + self._SCALARS:
             setattr(self, k, d[k])
 
@@ -278,7 +286,7 @@ def _run(w, *, model, ratio, phi, method, max_gap, body_frame, robust):
 
 
 def predict(data, *, worm=None, model="linear", ratio=None, phi=1.0, method="brent", max_gap=1.0,
-            frames=0, body_frame=None, basis=None):
+            frames=0, body_frame=None, basis=None, estimator="reference"):
     """Predict the centre-of-mass path of a worm from its postures with resistive force theory.
 
     data: a Worm, a Recording or a file name (then worm=, frames=, basis= as in read()).
@@ -288,12 +296,20 @@ def predict(data, *, worm=None, model="linear", ratio=None, phi=1.0, method="bre
     'brent' (bounded search in log K over 1..1e6) or 'nelder-mead' (the reference's
     fminsearch from K = 50). max_gap: gaps without skeletons longer than this (s) split the
     recording into separately predicted segments. body_frame: None (body frame only for
-    posture-only input), True/'body' or False/'lab'. Returns a Prediction."""
+    posture-only input), True/'body' or False/'lab'. estimator: 'reference' (the path's K is
+    the reference objective's, as Crawl_Model fits it) or 'robust': also the noise-robust K with
+    its interval (Prediction.ratio_robust...; linear model only), as the CLI's --estimator
+    robust. Returns a Prediction."""
+    if estimator not in ("reference", "robust"):
+        raise ValueError(f"estimator: expected 'reference' or 'robust', got {estimator!r}")
+    robust = estimator == "robust"
+    if robust and model != "linear":
+        raise ValueError("estimator='robust' fits K of the linear model only")
     w = _one_worm(data, worm, frames, basis)
     if ratio is None:
         ratio = POSTURE_ONLY_RATIO if w.posture_only else "fit"
     return Prediction(_run(w, model=model, ratio=ratio, phi=phi, method=method, max_gap=max_gap,
-                           body_frame=body_frame, robust=False))
+                           body_frame=body_frame, robust=robust), estimator)
 
 
 def fit(data, *, worm=None, model="linear", method="brent", robust=False, max_gap=1.0, frames=0,
