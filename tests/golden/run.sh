@@ -191,10 +191,25 @@ if [ $have_shared = 1 ]; then
   run predict_conf_centroid predict shared/wcon-conformance/data_centroid.wcon
   run predict_trunc predict gen/truncated_features.mat
   run predict_out_dir predict $w --ratio 7 -o o/no/such/dir/path.csv
+  run predict_cb_robust predict $w --estimator robust --json -o o/predict_cb_robust/p.csv
+  run predict_cb_robust_text predict $m --estimator robust
+  run predict_cb_window predict $m --window 5 --json --window-csv o/predict_cb_window/w.csv --window-plot o/predict_cb_window/w.png
+  run predict_cb_window_robust predict $w --window 6 --window-step 2 --window-robust --window-csv -
+  run predict_cb_window_long predict $w --window 20 --window-csv o/predict_cb_window_long/w.csv
+  run predict_cb_window_stdout predict $w --window 5 --window-csv - --json
+  run predict_eigen_robust predict shared/eigenworms/N2_2010-10-01___11_43_48.mat --frames 3000 --estimator robust --json
 fi
+run predict_badestimator predict fix/render/tiny.wcon --estimator median
+run predict_badwindow predict fix/render/tiny.wcon --window -2 --window-csv -
+run predict_window_nocsv predict fix/render/tiny.wcon --window 1
+run predict_tiny_robust predict fix/render/tiny.wcon --estimator robust --json
+gen_run predict_gen_robust predict gen/tierpsy_featuresN.hdf5 --worm 3 --estimator robust --json
+gen_run predict_gen_window predict gen/tierpsy_featuresN.hdf5 --worm 3 --window 2 --window-csv o/predict_gen_window/w.csv --window-plot o/predict_gen_window/w.png
+gen_run predict_gen_window_robust predict gen/tierpsy_featuresN.hdf5 --worm 3 --window 2 --window-robust --window-csv -
 
 # ---- fit ------------------------------------------------------------------------------------------
 run fit_help fit --help
+run fit_badestimator fit fix/render/tiny.wcon -o o/fit_badestimator/t.csv --estimator median
 run fit_noout fit fix/render/tiny.wcon
 run fit_tiny fit fix/render/tiny.wcon gen/garbage.dat gen/centroid_ms.wcon -o o/fit_tiny/t.csv -j 2
 gen_run fit_gen fit gen/tierpsy_featuresN.hdf5 gen/tierpsy_skeletons.hdf5 gen/wt2_v73_features.mat gen/eigen_v73.mat gen/tierpsy_broken.hdf5 -o o/fit_gen/t.csv -j 2 --strain-table o/fit_gen/s.csv --estimator robust
@@ -202,6 +217,7 @@ if [ $have_shared = 1 ]; then
   files="shared/wt2/CB4853_short.wcon shared/wt2/CB4853_short_features.mat shared/eigenworms/N2_2010-10-01___11_43_48.mat gen/tierpsy_featuresN.hdf5 gen/nobasis/eigen.mat"
   run fit_shared fit $files -o o/fit_shared/t.csv -j 2 --frames 1500 --strain-table o/fit_shared/s.csv --plot o/fit_shared/fig3a.png --plot-distances o/fit_shared/fig2b.png
   run fit_dir fit shared/wt2 shared/kymograms -o o/fit_dir/t.csv -j 1 --frames 300 --estimator robust -v
+  run fit_cb_robust fit shared/wt2/CB4853_short.wcon shared/wt2/CB4853_short_features.mat -o o/fit_cb_robust/t.csv -j 2 --estimator robust --strain-table o/fit_cb_robust/s.csv --plot o/fit_cb_robust/f.png
   run fit_glob fit 'shared/wt2/*.wcon' -o - --worm 1 --fit-method nelder-mead
   for k in 0 1 2; do
     run fit_shard$k fit $files -o o/fit_shard$k/part.csv -j 2 --frames 1500 --shard $k/3
@@ -249,6 +265,23 @@ gen_run compare_gen compare gen/tierpsy_featuresN.hdf5 gen/wt2_v73_features.mat 
 if [ $have_shared = 1 ]; then
   run compare_cb compare o/run_forward_full/worm.wcon shared/wt2/CB4853_short.wcon
   run compare_eigen compare shared/eigenworms/N2_2010-10-01___11_43_48.mat shared/kymograms/omega_turn.npy --json --frames 400
+fi
+
+# ---- calibrate ----------------------------------------------------------------------------------------
+run calibrate_help calibrate --help
+run calibrate_noargs calibrate
+run calibrate_missing calibrate nope.wcon
+run calibrate_baditer calibrate o/run_forward/worm.wcon --iterations 0
+run calibrate_short calibrate o/run_forward/worm.wcon --iterations 2 --seconds 3
+run calibrate_run calibrate o/run_forward_full/worm.wcon -o o/calibrate_run/fit.scene --iterations 2 --seconds 3 --json
+run calibrate_stdout calibrate o/run_forward_full/worm.wcon --iterations 1 --seconds 3 --quiet
+run calibrate_scene calibrate o/run_forward_full/worm.wcon --scene gen/small.scene --medium agar-2pct --iterations 1 --seconds 3 -o o/calibrate_scene/s.scene
+run calibrate_centroid calibrate gen/centroid_ms.wcon
+if [ $have_shared = 1 ]; then
+  run calibrate_cb calibrate shared/wt2/CB4853_short.wcon -o o/calibrate_cb/cb.scene --iterations 2 --seconds 3
+  run calibrate_cb_json calibrate shared/wt2/CB4853_short_features.mat --iterations 1 --seconds 4 --duration 5 --json -o o/calibrate_cb_json/cb.scene
+  run calibrate_cb_shortsim calibrate shared/wt2/CB4853_short_features.mat --iterations 1 --seconds 2 --json
+  run calibrate_kymo calibrate shared/kymograms/omega_turn.npy --iterations 1 --seconds 2 --json -o o/calibrate_kymo/k.scene
 fi
 
 # ---- render ----------------------------------------------------------------------------------------------
