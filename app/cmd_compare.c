@@ -15,7 +15,8 @@
 
 typedef struct compare_opts {
     const char *worm[2], *basis;
-    int json, max_frames;
+    int json, max_frames, min_frames;
+    double fps[2], um_per_px[2]; /* A's and B's calibration overrides (0 = the file's) */
     cli_rft_opts lim; /* --max-frames, --max-memory */
 } compare_opts;
 
@@ -31,6 +32,19 @@ static const cli_opt k_opts[] = {
              "(default: eigenWorms.mat beside A or B, else\n"
              "../shared/data/eigenworms/eigenWorms.mat; none: the distributions are skipped)"},
     {"--json", NULL, NULL, CLI_FLAG, C(json), .help = "one JSON object {\"a\": {...}, \"b\": {...}} instead of the table"},
+    {"--fps-a", NULL, "F", CLI_DOUBLE, C(fps[0]), 0, 1e6, CLI_LO_OPEN, .expect = "a frame rate > 0 (1/s)",
+     .show = "--fps-a F, --fps-b F",
+     .help = "A's / B's frame rate, 1/s: required for a file in frame numbers\n"
+             "(uncalibrated Tierpsy: fps 1); else its times are rescaled to it"},
+    {"--fps-b", NULL, "F", CLI_DOUBLE, C(fps[1]), 0, 1e6, CLI_LO_OPEN | CLI_HIDDEN, .expect = "a frame rate > 0 (1/s)"},
+    {"--um-per-px-a", NULL, "P", CLI_DOUBLE, C(um_per_px[0]), 0, 1e6, CLI_LO_OPEN, .expect = "a pixel size > 0 (um)",
+     .show = "--um-per-px-a P, --um-per-px-b P",
+     .help = "A's / B's pixel size, um: required for a file in pixels (uncalibrated\n"
+             "Tierpsy); replaces a Tierpsy file's microns_per_pixel"},
+    {"--um-per-px-b", NULL, "P", CLI_DOUBLE, C(um_per_px[1]), 0, 1e6, CLI_LO_OPEN | CLI_HIDDEN,
+     .expect = "a pixel size > 0 (um)"},
+    {"--min-frames", NULL, "N", CLI_INT, C(min_frames), 1, INT_MAX,
+     .help = "leave out worms tracked for fewer than N frames (multi-worm files)"},
     CLI_ROW_MAX_FRAMES(C(lim)),
     CLI_ROW_MAX_MEMORY(C(lim)),
 };
@@ -168,6 +182,9 @@ int cmd_compare(int argc, char **argv) {
         rd.eigen_basis = o.basis;
         rd.limit_frames = o.lim.limit_frames;
         rd.limit_bytes = o.lim.limit_bytes;
+        rd.fps = o.fps[k];
+        rd.um_per_px = o.um_per_px[k];
+        rd.min_frames = o.min_frames;
         if (calibrate_measure_file(files[k], &rd, have_basis ? &basis : NULL, &m[k], err, sizeof err) != WC_OK) {
             fprintf(stderr, "wormcrawl compare: %s\n", err);
             calibrate_gait_free(&m[0]);

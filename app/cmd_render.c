@@ -19,6 +19,7 @@ typedef struct render_opts {
     const char *input, *output, *compare, *worm, *path_csv;
     int size[2];
     double fps, speed, view_um, from, to;
+    double in_fps[2], um_per_px[2]; /* INPUT's and OTHER's calibration overrides (0 = the file's) */
     int camera; /* movie_camera */
     int overlay;
     int crf, msaa, quiet;
@@ -82,6 +83,17 @@ static const cli_opt k_opts[] = {
              "or run's medium, a WCON file's metadata \"media\"), agar when it names none"},
     {"--msaa", NULL, "N", CLI_CALL, O(msaa), .fn = opt_msaa,
      .help = "multisample anti-aliasing 0, 2, 4 (default 0: edge fringes)"},
+    {"--input-fps", NULL, "F", CLI_DOUBLE, O(in_fps[0]), 0, 1e6, CLI_LO_OPEN, .expect = "a frame rate > 0 (1/s)",
+     .help = "INPUT's frame rate, 1/s (predict's --fps; --fps is the movie's):\n"
+             "required for a file in frame numbers (uncalibrated Tierpsy: fps 1);\n"
+             "else its times are rescaled to it"},
+    {"--um-per-px", NULL, "P", CLI_DOUBLE, O(um_per_px[0]), 0, 1e6, CLI_LO_OPEN, .expect = "a pixel size > 0 (um)",
+     .help = "INPUT's pixel size, um: required for a file in pixels (uncalibrated\n"
+             "Tierpsy); replaces a Tierpsy file's microns_per_pixel"},
+    {"--compare-fps", NULL, "F", CLI_DOUBLE, O(in_fps[1]), 0, 1e6, CLI_LO_OPEN, .expect = "a frame rate > 0 (1/s)",
+     .show = "--compare-fps F, --compare-um-per-px P", .help = "the same for OTHER (--compare)"},
+    {"--compare-um-per-px", NULL, "P", CLI_DOUBLE, O(um_per_px[1]), 0, 1e6, CLI_LO_OPEN | CLI_HIDDEN,
+     .expect = "a pixel size > 0 (um)"},
     {"--quiet", "-q", NULL, CLI_FLAG, O(quiet), .help = "no progress or summary on stderr"},
 };
 #undef O
@@ -167,8 +179,15 @@ int cmd_render(int argc, char **argv) {
     movie_paths paths;
     memset(&cmp, 0, sizeof cmp);
     memset(&paths, 0, sizeof paths);
+    movie_load_def lc = ld;
+    ld.fps = o.in_fps[0];
+    ld.um_per_px = o.um_per_px[0];
+    lc.fps = o.in_fps[1];
+    lc.um_per_px = o.um_per_px[1];
+    if ((lc.fps > 0 || lc.um_per_px > 0) && !o.compare)
+        return cli_usage_error(CMD, "--compare-fps / --compare-um-per-px need --compare OTHER");
     int ok = movie_source_load(input, &ld, &src, err, sizeof err) == 0 &&
-             (!o.compare || movie_source_load(o.compare, &ld, &cmp, err, sizeof err) == 0) &&
+             (!o.compare || movie_source_load(o.compare, &lc, &cmp, err, sizeof err) == 0) &&
              (!o.path_csv || movie_paths_load(o.path_csv, &src, &paths, err, sizeof err) == 0);
     progress pr = {wc_now(), 0};
     wc_interrupt_install(); /* SIGINT / SIGTERM: stop after the frame in hand, temporaries removed */

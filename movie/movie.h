@@ -75,6 +75,8 @@ typedef struct movie_load_def {
     double until_s;     /* a scene file: simulate only this far (0 = its whole duration) */
     int medium_set;     /* 1 = draw the worm in `medium` whatever the input says */
     int medium;         /* RENDER_MEDIUM_* */
+    double fps;         /* a recording's frame rate override, 1/s (io_read_def.fps; 0 = the file's) */
+    double um_per_px;   /* a recording's pixel size override, um (io_read_def.um_per_px; 0 = the file's) */
 } movie_load_def;
 
 movie_load_def movie_load_default_def(void);

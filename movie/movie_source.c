@@ -391,6 +391,8 @@ int movie_source_load(const char *path, const movie_load_def *def, movie_source 
     }
     io_read_def rd = io_read_default_def();
     rd.worm = d.worm;
+    rd.fps = d.fps;
+    rd.um_per_px = d.um_per_px;
     io_recording rec;
     memset(&rec, 0, sizeof rec);
     rc = io_read(file, &rd, &rec, err, errlen);

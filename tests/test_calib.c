@@ -352,6 +352,66 @@ static void t_listing_skips_own_outputs(void **s) {
     assert_int_equal(system(cmd), 0);
 }
 
+/* The "key":number after the n-th (0-based) occurrence of "key": in text (NaN if missing). */
+static double json_num_at(const char *text, const char *key, int nth) {
+    char pat[128];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = text;
+    for (int i = 0; p && i <= nth; i++) {
+        p = strstr(p, pat);
+        if (p && i < nth) p += strlen(pat);
+    }
+    return p ? strtod(p + strlen(pat), NULL) : NAN;
+}
+
+/* compare and render read through io_read's def too: the uncalibrated file is refused naming
+ * the override, and with --fps-a/--um-per-px-a (compare) or --input-fps/--um-per-px (render's
+ * --fps is the movie's) it measures as the calibrated CSV of the same worm. */
+static void t_compare_render_overrides(void **s) {
+    (void)s;
+    char errp[4096];
+    snprintf(errp, sizeof errp, "%s", tu_tmppath("calib_cr.err"));
+    assert_int_equal(tu_cli_run(errp, "compare '%s' '%s'", g_uncal, g_csv), 1);
+    char *e = tu_read_file(errp, NULL);
+    assert_non_null(e);
+    assert_non_null(strstr(e, "--fps"));
+    free(e);
+    char cmd[9000], *out = NULL;
+    snprintf(cmd, sizeof cmd, "'%s' compare '%s' '%s' --fps-a 25 --um-per-px-a 3.5 --json", tu_cli(), g_uncal, g_csv);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    const char *keys[] = {"duration_s", "body_length_um", "mean_speed_um_s", "frequency_hz", "path_length_um"};
+    for (int k = 0; k < 5; k++) {
+        double a = json_num_at(out, keys[k], 0), b = json_num_at(out, keys[k], 1);
+        print_message("compare %s: A (uncalibrated + overrides) %.6g, B (csv) %.6g\n", keys[k], a, b);
+        assert_true(isfinite(a) && isfinite(b));
+        assert_true(tu_reldiff(a, b) < 1e-3);
+    }
+    free(out);
+    /* B's overrides apply to B only: A given as it is while B is rescaled */
+    snprintf(cmd, sizeof cmd, "'%s' compare '%s' '%s' --fps-b 50 --json", tu_cli(), g_csv, g_csv);
+    assert_int_equal(tu_run(cmd, &out), 0);
+    double da = json_num_at(out, "duration_s", 0), db = json_num_at(out, "duration_s", 1);
+    assert_true(tu_reldiff(da, 2 * db) < 1e-3);
+    free(out);
+    char png[4096];
+    snprintf(png, sizeof png, "%s", tu_tmppath("calib_render.png"));
+    assert_int_equal(tu_cli_run(errp, "render '%s' -o '%s' --size 64x48 --quiet", g_uncal, png), 1);
+    e = tu_read_file(errp, NULL);
+    assert_non_null(e);
+    assert_non_null(strstr(e, "--fps"));
+    free(e);
+    assert_int_equal(tu_cli_run(NULL, "render '%s' -o '%s' --size 64x48 --quiet --input-fps 25 --um-per-px 3.5", g_uncal,
+                                png), 0);
+    assert_int_equal(access(png, F_OK), 0);
+    unlink(png);
+    assert_int_equal(tu_cli_run(errp, "render '%s' -o '%s' --size 64x48 --quiet --compare '%s'", g_csv, png, g_uncal), 1);
+    assert_int_equal(tu_cli_run(NULL, "render '%s' -o '%s' --size 64x48 --quiet --compare '%s' --compare-fps 25 "
+                                "--compare-um-per-px 3.5", g_csv, png, g_uncal), 0);
+    unlink(png);
+    assert_int_equal(tu_cli_run(errp, "render '%s' -o '%s' --quiet --compare-fps 25", g_csv, png), 2);
+    unlink(errp);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_uncalibrated_refused_then_overridden),
@@ -361,6 +421,7 @@ int main(void) {
         cmocka_unit_test(t_fps_of_real_rounded_wcon),
         cmocka_unit_test(t_min_frames_and_worm_ids),
         cmocka_unit_test(t_listing_skips_own_outputs),
+        cmocka_unit_test(t_compare_render_overrides),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
