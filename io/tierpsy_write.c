@@ -2,6 +2,9 @@
  *
  * The layout our reader (tierpsy.c) and Tierpsy's own analysis read (docs/OUTPUTS.md):
  *   /coordinates/skeletons  float32 (n_skeletons, n_points, 2), micrometres, point 0 the head;
+ *   /coordinates/widths     float32 (n_skeletons, n_points), the body's width at each point,
+ *                           micrometres (as Tierpsy's featuresN files hold it), written when any
+ *                           worm has widths (io_worm.width_um; NaN for a worm without);
  *   /trajectories_data      one row per worm and frame: worm_index_joined (int32),
  *                           frame_number (int32), timestamp_raw (float64, frames: t * fps),
  *                           skeleton_id (int32, the row of /coordinates/skeletons, -1 = none),
@@ -116,10 +119,14 @@ static int write_locked(const io_recording *rec, const char *path, const char *n
     }
     tw_row *rows = calloc(nrows ? nrows : 1, sizeof *rows);
     float *sk = malloc(sizeof(float) * 2 * (size_t)npts * (nsk ? nsk : 1));
-    if (!rows || !sk) {
+    int any_width = 0;
+    for (int i = 0; i < nw; i++) any_width |= rec->worms[i].width_um != NULL;
+    float *wd = any_width ? malloc(sizeof(float) * (size_t)npts * (nsk ? nsk : 1)) : NULL;
+    if (!rows || !sk || (any_width && !wd)) {
         free(idx);
         free(rows);
         free(sk);
+        free(wd);
         return WERR(WC_ENOMEM, "out of memory");
     }
     size_t r = 0, s = 0;
@@ -136,6 +143,7 @@ static int write_locked(const io_recording *rec, const char *path, const char *n
                 for (int p = 0; p < npts; p++) {
                     sk[(s * npts + p) * 2] = (float)w->x[(size_t)f * npts + p];
                     sk[(s * npts + p) * 2 + 1] = (float)w->y[(size_t)f * npts + p];
+                    if (wd) wd[s * npts + p] = w->width_um ? (float)w->width_um[(size_t)f * npts + p] : NAN;
                 }
                 s++;
             } else {
@@ -185,6 +193,17 @@ static int write_locked(const io_recording *rec, const char *path, const char *n
         rc = WERR(WC_EWRITE, "/coordinates/skeletons: HDF5 write failed");
         goto done;
     }
+    if (wd) {
+        H5Sclose(sp);
+        sp = H5Screate_simple(2, d3, NULL); /* (n_skeletons, n_points) */
+        hid_t wds = H5Dcreate2(fid, "/coordinates/widths", H5T_IEEE_F32LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+        int bad = wds < 0 || (nsk && H5Dwrite(wds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, wd) < 0);
+        if (wds >= 0) H5Dclose(wds);
+        if (bad) {
+            rc = WERR(WC_EWRITE, "/coordinates/widths: HDF5 write failed");
+            goto done;
+        }
+    }
     {
         /* /experiment_info: {"strain": ...} through the one JSON writer */
         wc_json_doc doc;
@@ -217,6 +236,7 @@ done:
     if (fid >= 0 && H5Fclose(fid) < 0 && rc == WC_OK) rc = WERR(WC_EWRITE, "HDF5 cannot close the file");
     free(rows);
     free(sk);
+    free(wd);
     return rc;
 }
 

@@ -3,10 +3,12 @@
  * and frame selection, refusals that leave nothing behind, and the WCON output against the WCON
  * schema (python3-jsonschema, ../shared/data's wcon_schema.json). */
 #define _POSIX_C_SOURCE 200809L
+#include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "io/io.h"
 #include "synth.h"
@@ -235,9 +237,66 @@ static void t_wcon_output_is_valid(void **state) {
     assert_int_equal(rc, 0);
 }
 
+/* The Tierpsy-style HDF5 carries the widths a worm has (/coordinates/widths, n_skeletons x
+ * n_points, um): a worm with a width profile and a missing frame, the widths read back with
+ * HDF5 itself row for row of /coordinates/skeletons; a worm without widths writes none. */
+static void t_tierpsy_widths(void **state) {
+    (void)state;
+    enum { NF = 5, NP = 7 };
+    double t[NF], x[NF * NP], y[NF * NP], wu[NF * NP];
+    for (int f = 0; f < NF; f++) {
+        t[f] = f / 10.0;
+        for (int p = 0; p < NP; p++) {
+            x[f * NP + p] = f == 2 ? NAN : 10.0 * p + f;
+            y[f * NP + p] = f == 2 ? NAN : 0.5 * p;
+            wu[f * NP + p] = 80.0 * sin(3.14159265358979 * (p + 0.5) / NP) + f; /* um, differs by frame */
+        }
+    }
+    io_worm w;
+    memset(&w, 0, sizeof w);
+    snprintf(w.id, sizeof w.id, "1");
+    w.nframes = NF, w.npts = NP, w.t = t, w.x = x, w.y = y, w.width_um = wu;
+    w.fps = 10, w.length_um = 60, w.holds = IO_HOLDS_SKELETON;
+    io_recording rec;
+    memset(&rec, 0, sizeof rec);
+    snprintf(rec.format, sizeof rec.format, "wcon");
+    rec.nworms = 1, rec.worms = &w, rec.t_to_s = rec.xy_to_um = 1, rec.nchunks = 1;
+    const char *path = tu_tmppath("conv_widths.hdf5");
+    char err[512] = "";
+    assert_int_equal(io_write_tierpsy(&rec, path, err, sizeof err), WC_OK);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_true(f >= 0);
+    hid_t d = H5Dopen2(f, "/coordinates/widths", H5P_DEFAULT);
+    assert_true(d >= 0);
+    hid_t sp = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    assert_int_equal(H5Sget_simple_extent_ndims(sp), 2);
+    H5Sget_simple_extent_dims(sp, dims, NULL);
+    assert_int_equal(dims[0], NF - 1); /* frame 2 has no skeleton: no row */
+    assert_int_equal(dims[1], NP);
+    float got[(NF - 1) * NP];
+    assert_true(H5Dread(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+    for (int r = 0, fr = 0; fr < NF; fr++) {
+        if (fr == 2) continue;
+        for (int p = 0; p < NP; p++) assert_true(fabs(got[r * NP + p] - wu[fr * NP + p]) < 1e-4);
+        r++;
+    }
+    H5Sclose(sp);
+    H5Dclose(d);
+    H5Fclose(f);
+    /* a worm without widths: no dataset */
+    w.width_um = NULL;
+    assert_int_equal(io_write_tierpsy(&rec, path, err, sizeof err), WC_OK);
+    f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_int_equal(H5Lexists(f, "/coordinates/widths", H5P_DEFAULT), 0);
+    assert_true(H5Lexists(f, "/coordinates/skeletons", H5P_DEFAULT) > 0);
+    H5Fclose(f);
+    unlink(path);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_round_trips),
+        cmocka_unit_test(t_round_trips), cmocka_unit_test(t_tierpsy_widths),
         cmocka_unit_test(t_real_recording_round_trips),
         cmocka_unit_test(t_window_and_frames),
         cmocka_unit_test(t_refusals_leave_nothing),
