@@ -61,8 +61,12 @@ int rm_run(int heldout, int quick, rm_case **out) {
         const int np = w->npts, nwin = w->nframes / WIN < MAXWIN ? w->nframes / WIN : MAXWIN;
         double dist[MAXWIN];
         int order[MAXWIN], nc = 0;
+        /* the held-out run takes the one held window of the development recordings: only its
+         * distance is needed there (the ranking below picks the development set's windows) */
+        const int rank = !heldout || r == HELD_REC;
         for (int k = 0; k < nwin; k++) {
-            dist[k] = dist_at(w->x + (size_t)k * WIN * np, w->y + (size_t)k * WIN * np, WIN, np, 50);
+            dist[k] = rank || k == HELD_WIN ? dist_at(w->x + (size_t)k * WIN * np, w->y + (size_t)k * WIN * np, WIN, np, 50)
+                                            : NAN;
             if (r == HELD_REC || k != HELD_WIN) order[nc++] = k;
         }
         for (int i = 0; i < nc; i++) /* candidates by distance at K = 50 */
@@ -99,6 +103,7 @@ int rm_run(int heldout, int quick, rm_case **out) {
                     rft_track tr;
                     if (rft_preprocess(NULL, 30, nx, ny, nf, np, NULL, &tr, err, sizeof err) != WC_OK) continue;
                     rft_predict_def d = rft_predict_default_def();
+                    d.interval = 0; /* the reference objective's K only: its interval is not used */
                     rft_prediction p;
                     rm_case c;
                     memset(&c, 0, sizeof c);
