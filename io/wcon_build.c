@@ -57,6 +57,9 @@ int wcon_convert_file(fparse *P) {
     for (size_t wi = 0; wi < R->nworms; wi++) {
         wacc *w = R->worms[wi];
         size_t p = w->conv_p;
+        /* "@wormcrawl" widths: lengths in x's unit (our writer: um for both) */
+        if (w->wd_on && !IS_ONE(f[UK_X]))
+            for (size_t j = p; j < w->wd.n; j++) w->wd.v[j] = apply(f[UK_X], w->wd.v[j]);
         if (IS_ONE(f[UK_T]) && IS_ONE(f[UK_X]) && IS_ONE(f[UK_Y]) && !(P->used_o && w->ox.on) && !w->src.on &&
             !(P->used_c && w->cx.on)) { /* nothing to convert (um and s already) */
             for (size_t fi = w->conv_f; fi < w->t.n; fi++) p += (size_t)w->cnt.v[fi];
@@ -172,12 +175,19 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
         if ((q = realloc(o->t, K * sizeof *q))) o->t = q;
         if ((q = realloc(o->x, K * np * sizeof *q))) o->x = q;
         if ((q = realloc(o->y, K * np * sizeof *q))) o->y = q;
+        if (w->wd_on) {
+            o->width_um = w->wd.v;
+            w->wd.v = NULL;
+            w->wd.n = w->wd.cap = 0;
+            if ((q = realloc(o->width_um, K * np * sizeof *q))) o->width_um = q;
+        }
     } else {
         size_t *off = malloc(nf * sizeof *off);
         o->t = malloc(K * sizeof *o->t);
         o->x = malloc(K * np * sizeof *o->x);
         o->y = malloc(K * np * sizeof *o->y);
-        if (!off || !o->t || !o->x || !o->y) {
+        if (w->wd_on) o->width_um = malloc(K * np * sizeof *o->width_um);
+        if (!off || !o->t || !o->x || !o->y || (w->wd_on && !o->width_um)) {
             free(off);
             free(keep);
             return WC_ENOMEM;
@@ -193,8 +203,13 @@ static int build_worm(reader *R, wacc *w, io_worm *o) {
             memcpy(o->x + k * np, w->x.v + off[i], c * sizeof(double));
             memcpy(o->y + k * np, w->y.v + off[i], c * sizeof(double));
             for (size_t j = c; j < np; j++) o->x[k * np + j] = o->y[k * np + j] = NAN;
+            if (o->width_um) {
+                memcpy(o->width_um + k * np, w->wd.v + off[i], c * sizeof(double));
+                for (size_t j = c; j < np; j++) o->width_um[k * np + j] = NAN;
+            }
         }
         free(off);
+        dvec_free(&w->wd);
         dvec_free(&w->x);
         dvec_free(&w->y);
     }

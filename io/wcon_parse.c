@@ -7,8 +7,9 @@
 #include "io/wcon_priv.h"
 
 const char *const wcon_unit_keys[UK_N] = {"t", "x", "y", "ox", "oy", "cx", "cy", "px", "py"};
-const char *const wcon_rec_keys[RK_PTAIL + 1] = {"",   "id", "t",  "x",  "y",    "px",      "py",  "ox",
-                                                 "oy", "cx", "cy", "head", "ventral", "walk", "ptail"};
+const char *const wcon_rec_keys[RK_WIDTH + 1] = {"",   "id", "t",  "x",  "y",    "px",      "py",  "ox",
+                                                 "oy", "cx", "cy", "head", "ventral", "walk", "ptail",
+                                                 "@wormcrawl", "@wormcrawl.width"};
 
 /* ---- metadata capture ------------------------------------------------------------------------ */
 
@@ -72,6 +73,7 @@ static rag *rag_for(record *r, int key) {
     case RK_X: return &r->x;
     case RK_Y: return &r->y;
     case RK_PX: return &r->px;
+    case RK_WIDTH: return &r->width;
     default: return &r->py;
     }
 }
@@ -195,6 +197,9 @@ static int rec_value(fparse *P, sframe *fr, int vt, const char *s, size_t n) {
         }
         if (vt == V_ARR) return push_frame(P, K_WALK_ARR, RK_WALK);
         return type_err(P, "walk", vt, "an object or an array of objects");
+    case RK_WORMCRAWL: /* our writer's custom object: its widths are read, the rest skipped */
+        if (vt == V_MAP) return push_frame(P, K_WORMCRAWL, RK_OTHER);
+        return skip_value(P, vt);
     default:
         return skip_value(P, vt);
     }
@@ -454,6 +459,19 @@ static int on_value(fparse *P, int vt, const char *s, size_t n) {
         wcon_record_reset(&P->R->rec);
         return push_frame(P, K_REC, RK_OTHER);
     case K_REC: return rec_value(P, fr, vt, s, n);
+    case K_WORMCRAWL:
+        if (fr->key == RK_WIDTH) {
+            rag *g = &P->R->rec.width;
+            if (g->present) {
+                char where[160];
+                return PERR(P, WC_EFORMAT, "%s: duplicate key \"@wormcrawl.width\"", wcon_rec_place(P, where, sizeof where));
+            }
+            if (vt == V_NULL) return 1;
+            if (vt != V_ARR) return type_err(P, wcon_rec_keys[RK_WIDTH], vt, "an array of arrays of numbers");
+            g->present = 1;
+            return push_frame(P, K_RAG_OUT, RK_WIDTH);
+        }
+        return skip_value(P, vt);
     case K_T_ARR:
     case K_RAG_OUT:
     case K_RAG_IN:
@@ -483,7 +501,7 @@ static int on_key(fparse *P, const char *k, size_t n) {
     case K_REC: {
         int key = RK_OTHER;
         if (n > 0 && k[0] != '@') {
-            for (int i = 1; i < (int)(sizeof wcon_rec_keys / sizeof wcon_rec_keys[0]); i++)
+            for (int i = 1; i <= RK_PTAIL; i++)
                 if (strlen(wcon_rec_keys[i]) == n && memcmp(wcon_rec_keys[i], k, n) == 0) key = i;
         }
         if (key != RK_OTHER) {
@@ -494,9 +512,13 @@ static int on_key(fparse *P, const char *k, size_t n) {
             }
             r->seen |= 1u << key;
         }
+        if (key == RK_OTHER && KEYIS("@wormcrawl")) key = RK_WORMCRAWL;
         fr->key = key == RK_PTAIL ? RK_OTHER : key;
         return 1;
     }
+    case K_WORMCRAWL:
+        fr->key = KEYIS("width") ? RK_WIDTH : RK_OTHER;
+        return 1;
     case K_WALK:
         fr->key = KEYIS("px") ? WK_PX : KEYIS("n") ? WK_N : KEYIS("4") ? WK_4 : WK_OTHER;
         return 1;

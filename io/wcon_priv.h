@@ -146,6 +146,7 @@ typedef struct {
     int t_present, t_bare;
     dvec t;
     rag x, y, px, py;
+    rag width; /* "@wormcrawl": {"width": [[um per point] per frame]} (our own writer's widths) */
     vfield ox, oy, cx, cy;
     sfield head, ventral;
     walkfield walk;
@@ -178,6 +179,8 @@ typedef struct {
     lazyd cx, cy; /* per frame centroid (NaN when absent) */
     lazyb src;    /* per frame SRC_* */
     lazyb head, ventral;
+    dvec wd;      /* widths, flat like x (when wd_on; NaN where a record had none) */
+    int wd_on;
     int has_perimeter;
     size_t conv_f, conv_p; /* frames / points already converted */
 } wacc;
@@ -213,7 +216,7 @@ typedef struct {
 
 enum {
     K_TOP, K_UNITS, K_FILES, K_FILES_LIST, K_DATA_ARR, K_REC, K_T_ARR, K_RAG_OUT, K_RAG_IN,
-    K_VEC, K_STR_ARR, K_WALK_ARR, K_WALK, K_WALK_PX, K_WALK_N
+    K_VEC, K_STR_ARR, K_WALK_ARR, K_WALK, K_WALK_PX, K_WALK_N, K_WORMCRAWL
 };
 enum { TK_OTHER, TK_UNITS, TK_META, TK_DATA, TK_FILES };
 enum { UK_T, UK_X, UK_Y, UK_OX, UK_OY, UK_CX, UK_CY, UK_PX, UK_PY, UK_N };
@@ -221,9 +224,11 @@ extern const char *const wcon_unit_keys[UK_N]; /* "t", "x", "y", "ox", ... */
 enum { FK_OTHER, FK_CURRENT, FK_NEXT, FK_PREV };
 enum {
     RK_OTHER, RK_ID, RK_T, RK_X, RK_Y, RK_PX, RK_PY, RK_OX, RK_OY, RK_CX, RK_CY, RK_HEAD,
-    RK_VENTRAL, RK_WALK, RK_PTAIL
+    RK_VENTRAL, RK_WALK, RK_PTAIL,
+    RK_WORMCRAWL, /* the custom "@wormcrawl" object of a record (not a WCON key) */
+    RK_WIDTH      /* its "width" (named "@wormcrawl.width" in messages) */
 };
-extern const char *const wcon_rec_keys[RK_PTAIL + 1]; /* "", "id", "t", "x", ... */
+extern const char *const wcon_rec_keys[RK_WIDTH + 1]; /* "", "id", "t", "x", ... */
 enum { WK_OTHER, WK_PX, WK_N, WK_4 };
 enum { V_NULL, V_BOOL, V_NUM, V_STR, V_MAP, V_ARR };
 

@@ -90,6 +90,7 @@ static wacc *worm_get(reader *R, const char *id) {
 
 void wcon_wacc_free(wacc *w) {
     if (!w) return;
+    dvec_free(&w->wd);
     dvec_free(&w->t);
     ivec_free(&w->cnt);
     dvec_free(&w->x);
@@ -117,6 +118,7 @@ static void record_free(record *r) {
     rag_free(&r->y);
     rag_free(&r->px);
     rag_free(&r->py);
+    rag_free(&r->width);
     dvec_free(&r->ox.v);
     dvec_free(&r->oy.v);
     dvec_free(&r->cx.v);
@@ -148,6 +150,7 @@ void wcon_record_reset(record *r) {
     rag_reset(&r->y, 1);
     rag_reset(&r->px, 0);
     rag_reset(&r->py, 0);
+    rag_reset(&r->width, 1);
     vfield *vs[] = {&r->ox, &r->oy, &r->cx, &r->cy};
     for (int i = 0; i < 4; i++) {
         vs[i]->present = vs[i]->bare = 0;
@@ -424,6 +427,32 @@ static int check_perimeter(fparse *P, record *r, size_t nt, const char *where) {
 
 /* head "R": reverse that frame's points (and flip its ventral side: CW is counted from the
  * first point). */
+/* "@wormcrawl": {"width": ...}: one width per midline point, frame by frame (a null or empty
+ * frame: NaN widths). Laid out like x into r->width.v (r->fc's points per frame). */
+static int layout_widths(fparse *P, record *r, size_t nt, const char *where) {
+    rag *g = &r->width;
+    if (g->cnt.n != nt)
+        return PERR(P, WC_EFORMAT, "%s: @wormcrawl.width has %zu frames but t has %zu", where, g->cnt.n, nt);
+    r->tmpx.n = 0;
+    size_t off = 0;
+    for (size_t i = 0; i < nt; i++) {
+        int c = g->cnt.v[i], k = r->fc.v[i];
+        size_t used = c < 0 ? 1 : (size_t)c;
+        if (c <= 0 || !g->nested) {
+            if (c > 0 && !g->nested)
+                return PERR(P, WC_EFORMAT, "%s: @wormcrawl.width[%zu]: expected an array of widths", where, i);
+            if (dvec_fill(&r->tmpx, NAN, (size_t)k)) return NOMEM(P);
+        } else if (c != k) {
+            return PERR(P, WC_EFORMAT, "%s: @wormcrawl.width has %d values but x has %d points at t[%zu]", where, c, k, i);
+        } else if (dvec_append(&r->tmpx, g->v.v + off, (size_t)k)) {
+            return NOMEM(P);
+        }
+        off += used;
+    }
+    dvec_swap(&r->tmpx, &g->v);
+    return 1;
+}
+
 static int flip_heads(fparse *P, record *r, size_t nt) {
     if (r->ventral.present && r->ventral.bare && !r->head.bare) { /* flips frame by frame */
         unsigned char c = r->ventral.v.v[0];
@@ -443,6 +472,11 @@ static int flip_heads(fparse *P, record *r, size_t nt) {
                 t = r->y.v.v[a];
                 r->y.v.v[a] = r->y.v.v[b - 1];
                 r->y.v.v[b - 1] = t;
+                if (r->width.present) {
+                    t = r->width.v.v[a];
+                    r->width.v.v[a] = r->width.v.v[b - 1];
+                    r->width.v.v[b - 1] = t;
+                }
             }
         }
         off += k;
@@ -477,8 +511,15 @@ static int append_to_worm(fparse *P, record *r, size_t nt, int src) {
     reader *R = P->R;
     wacc *w = worm_get(R, r->id);
     if (!w) return NOMEM(P);
-    size_t F0 = w->t.n;
+    size_t F0 = w->t.n, P0 = w->x.n, np = r->x.v.n;
     int ok = 1;
+    if (r->width.present && !w->wd_on) { /* the first widths of this worm: NaN for what came before */
+        ok = dvec_fill(&w->wd, NAN, P0) == 0;
+        w->wd_on = 1;
+    }
+    if (ok && w->wd_on)
+        ok = r->width.present ? dvec_append(&w->wd, r->width.v.v, np) == 0 : dvec_fill(&w->wd, NAN, np) == 0;
+    if (!ok) return NOMEM(P);
     if (F0 == 0) dvec_swap(&w->t, &r->t);
     else ok = dvec_append(&w->t, r->t.v, nt) == 0;
     if (ok) ok = ivec_append(&w->cnt, r->fc.v, nt) == 0;
@@ -530,6 +571,10 @@ int wcon_finish_record(fparse *P) {
     int src = SRC_XY;
     if (r->x.present ? !layout_midline(P, r, nt, where) : !positions_without_midline(P, r, nt, where, &src)) return 0;
     if (r->px.present && r->x.present && !check_perimeter(P, r, nt, where)) return 0;
+    if (r->width.present && (!r->x.present || !layout_widths(P, r, nt, where))) {
+        if (!r->x.present) r->width.present = 0; /* no midline: nothing to give widths to */
+        else return 0;
+    }
     if (r->head.present && !flip_heads(P, r, nt)) return 0;
     const io_read_def *def = P->R->def;
     if (def && def->worm && strcmp(def->worm, r->id) != 0) { /* not wanted: remember its id */

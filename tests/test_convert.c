@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "io/io.h"
+#include "io/wcon_fast_priv.h"
 #include "synth.h"
 #include "testutil.h"
 
@@ -294,9 +295,94 @@ static void t_tierpsy_widths(void **state) {
     unlink(path);
 }
 
+/* Our WCON's widths ("@wormcrawl": {"width": ...}) are read back: written from memory and read
+ * (the same widths; NaN where a frame has no skeleton), through `wormcrawl convert` WCON -> WCON
+ * (kept, contours written again), in mm with a tail-first ("head": "R") frame turned round with
+ * its points, by both parsers alike; a width count that does not match x is refused. */
+static void t_wcon_widths_round_trip(void **state) {
+    (void)state;
+    enum { NF = 6, NP = 9 };
+    double t[NF], x[NF * NP], y[NF * NP], wu[NF * NP];
+    for (int f = 0; f < NF; f++) {
+        t[f] = f / 10.0;
+        for (int p = 0; p < NP; p++) {
+            x[f * NP + p] = f == 3 ? NAN : 20.0 * p + f;
+            y[f * NP + p] = f == 3 ? NAN : 3.0 * sin(p + f);
+            wu[f * NP + p] = f == 3 ? NAN : 70.0 * sin(3.14159265358979 * (p + 0.5) / NP) + 0.5 * f;
+        }
+    }
+    io_worm w;
+    memset(&w, 0, sizeof w);
+    snprintf(w.id, sizeof w.id, "1");
+    w.nframes = NF, w.npts = NP, w.t = t, w.x = x, w.y = y, w.width_um = wu;
+    w.fps = 10, w.length_um = 160, w.holds = IO_HOLDS_SKELETON;
+    io_recording rec;
+    memset(&rec, 0, sizeof rec);
+    snprintf(rec.format, sizeof rec.format, "wcon");
+    rec.nworms = 1, rec.worms = &w, rec.t_to_s = rec.xy_to_um = 1, rec.nchunks = 1;
+    wc_buf b = {0};
+    char err[512] = "";
+    assert_int_equal(io_write_wcon(&rec, wc_buf_write, &b, err, sizeof err), WC_OK);
+    const char *a = tu_tmppath("conv_w_a.wcon"), *c = tu_tmppath("conv_w_c.wcon");
+    assert_int_equal(tu_write_file(a, b.s, b.n), 0);
+    wc_buf_free(&b);
+    io_recording back;
+    for (int pass = 0; pass < 2; pass++) {
+        read_ok(pass ? c : a, &back);
+        const io_worm *v = &back.worms[0];
+        assert_int_equal(v->nframes, NF);
+        assert_int_equal(v->npts, NP);
+        assert_non_null(v->width_um);
+        for (int i = 0; i < NF * NP; i++) {
+            if (isnan(wu[i])) assert_true(isnan(v->width_um[i]));
+            else assert_true(fabs(v->width_um[i] - wu[i]) < 1e-9);
+        }
+        io_recording_free(&back);
+        if (pass == 0) { /* convert: read and written again, widths and contours kept */
+            assert_int_equal(tu_cli_run(NULL, "convert '%s' -o '%s'", a, c), 0);
+            char *text = tu_read_file(c, NULL);
+            assert_non_null(text);
+            assert_non_null(strstr(text, "\"@wormcrawl\""));
+            assert_non_null(strstr(text, "\"px\""));
+            free(text);
+        }
+    }
+    unlink(a);
+    unlink(c);
+    /* mm, a tail-first frame, both parsers */
+    const char *m = tu_tmppath("conv_w_mm.wcon");
+    const char *txt = "{\"units\":{\"t\":\"s\",\"x\":\"mm\",\"y\":\"mm\",\"width\":\"mm\"},\"data\":[{\"id\":\"w\","
+                      "\"t\":[0,0.1],\"head\":[\"L\",\"R\"],\"x\":[[0,0.1,0.2],[0.3,0.2,0.1]],\"y\":[[0,0,0],[0,0,0]],"
+                      "\"@wormcrawl\":{\"note\":[1,{\"a\":2}],\"width\":[[0.01,0.05,0.02],[0.03,0.06,0.04]]}}]}";
+    assert_int_equal(tu_write_file(m, txt, strlen(txt)), 0);
+    const double want[6] = {10, 50, 20, 40, 60, 30}; /* um; frame 1 turned head first */
+    for (int fast = 0; fast < 2; fast++) {
+        int rc = io_read_wcon_with(m, NULL, &back, err, sizeof err, fast ? WCON_PARSER_FAST : WCON_PARSER_YAJL);
+        if (fast && rc == WCON_FAST_NOT_USED) {
+            print_message("SKIP: the simdjson module is not built here\n");
+            break;
+        }
+        if (rc) print_message("%s\n", err);
+        assert_int_equal(rc, WC_OK);
+        const io_worm *v = &back.worms[0];
+        assert_non_null(v->width_um);
+        for (int i = 0; i < 6; i++) assert_true(fabs(v->width_um[i] - want[i]) < 1e-9);
+        assert_true(fabs(v->x[3] - 100) < 1e-9); /* the turned frame starts at 0.1 mm */
+        io_recording_free(&back);
+    }
+    const char *bad = "{\"units\":{\"t\":\"s\",\"x\":\"um\",\"y\":\"um\"},\"data\":[{\"id\":\"w\",\"t\":[0],"
+                      "\"x\":[[0,1,2]],\"y\":[[0,0,0]],\"@wormcrawl\":{\"width\":[[1,2]]}}]}";
+    assert_int_equal(tu_write_file(m, bad, strlen(bad)), 0);
+    io_read_def d = io_read_default_def();
+    assert_int_equal(io_read(m, &d, &back, err, sizeof err), WC_EFORMAT);
+    print_message("refused: %s\n", err);
+    assert_non_null(strstr(err, "@wormcrawl.width has 2 values but x has 3 points"));
+    unlink(m);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(t_round_trips), cmocka_unit_test(t_tierpsy_widths),
+        cmocka_unit_test(t_round_trips), cmocka_unit_test(t_tierpsy_widths), cmocka_unit_test(t_wcon_widths_round_trip),
         cmocka_unit_test(t_real_recording_round_trips),
         cmocka_unit_test(t_window_and_frames),
         cmocka_unit_test(t_refusals_leave_nothing),

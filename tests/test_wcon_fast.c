@@ -81,7 +81,7 @@ static int rec_eq(const io_recording *a, const io_recording *b, const char *name
         size_t nf = (size_t)u->nframes, np = nf * (size_t)u->npts;
         if (!arr_eq(u->t, v->t, nf, "t", name) || !arr_eq(u->x, v->x, np, "x", name) ||
             !arr_eq(u->y, v->y, np, "y", name) || !arr_eq(u->cx, v->cx, nf, "cx", name) ||
-            !arr_eq(u->cy, v->cy, nf, "cy", name))
+            !arr_eq(u->cy, v->cy, nf, "cy", name) || !arr_eq(u->width_um, v->width_um, np, "width_um", name))
             return 0;
     }
     return 1;
