@@ -21,7 +21,9 @@
  * element size) inside the message; datatype messages (0x03, and inside attributes) of every
  * class parsed with bounds, with fixed-point and floating-point bit fields inside the type's
  * size (HDF5's converters index bits by them); dataspace messages (0x01): rank at most 32, the
- * dimensions inside the message. Shared messages are checked for bounds only. Attributes in dense
+ * dimensions inside the message; an old-style group's local heap and B-tree root; the global heap
+ * objects a variable-length attribute refers to (see "variable-length data" below). Shared messages
+ * are checked for bounds only. Attributes in dense
  * storage (a fractal heap, version-2 headers with many attributes) are not reached by this walk.
  * A MAT v7.3 file's whole tree is walked (libmatio reads every field of a variable), and each
  * dataset's extent is held against the bytes it stores and the memory limit.
@@ -76,6 +78,8 @@ typedef struct {
     unsigned sa, sl; /* sizes of offsets and lengths */
     int failed;
     const char *obj; /* the object being checked, for messages */
+    const char *attr; /* the attribute being checked, for messages (or NULL) */
+    int in_container, vlen_in_container; /* check_dtype: inside a compound or array; a vlen met there */
     /* what the last header held (for datasets) */
     int has_space, has_stab, has_links;
     uint64_t stab_btree, stab_heap; /* an old-style group's B-tree and local heap */
@@ -92,7 +96,8 @@ static int hg_fail(hg *g, const char *fmt, ...) {
         va_start(ap, fmt);
         vsnprintf(msg, sizeof msg, fmt, ap);
         va_end(ap);
-        snprintf(g->err, g->errlen, "%s: %s: %s (damaged object header)", g->path, g->obj[0] ? g->obj : "/", msg);
+        snprintf(g->err, g->errlen, "%s: %s: %s%s%s%s (damaged HDF5 structure)", g->path, g->obj[0] ? g->obj : "/",
+                 g->attr ? "attribute " : "", g->attr ? g->attr : "", g->attr ? ": " : "", msg);
     }
     return WC_EFORMAT;
 }
@@ -197,7 +202,9 @@ static size_t check_dtype(hg *g, const unsigned char *p, size_t n, uint64_t *siz
                 }
             }
             uint64_t msz;
+            g->in_container++;
             size_t k = check_dtype(g, p + o, n - o, &msz, depth + 1);
+            g->in_container--;
             if (!k) return 0;
             if (moff > sz || msz > sz - moff)
                 return hg_fail(g, "compound member %u (%llu bytes at %llu) outside the %llu-byte record", m,
@@ -222,6 +229,7 @@ static size_t check_dtype(hg *g, const unsigned char *p, size_t n, uint64_t *siz
         return o + (size_t)(nm * bsz);
     }
     case 9: { /* variable length */
+        if (g->in_container) g->vlen_in_container = 1;
         uint64_t bsz;
         size_t k = check_dtype(g, p + o, n - o, &bsz, depth + 1);
         return k ? o + k : 0;
@@ -235,7 +243,9 @@ static size_t check_dtype(hg *g, const unsigned char *p, size_t n, uint64_t *siz
         if (o + need > n) return hg_fail(g, "array datatype dimensions outside the message"), 0;
         o += need;
         uint64_t bsz;
+        g->in_container++;
         size_t k = check_dtype(g, p + o, n - o, &bsz, depth + 1);
+        g->in_container--;
         return k ? o + k : 0;
     }
     default:
@@ -260,6 +270,108 @@ static int check_dspace(hg *g, const unsigned char *p, size_t n, double *nelem) 
     return 0;
 }
 
+/* ---- variable-length data and the global heap ----
+ *
+ * A variable-length (class 9) value on disk is a u32 sequence length and a global heap ID: the
+ * address of a global heap collection (size of offsets) and a u32 object index. H5Aread's converter
+ * (H5T__conv_vlen) sizes its buffer from the sequence length and H5HG_read then copies the heap
+ * object's own size into it, from an object table libhdf5 1.10 decodes without bounds (a damaged
+ * size made it memcpy 0x8016...0006 bytes; a missing index reads an unset table entry; a free-space
+ * object of size 0 never ends the decoding loop). The collection (File Format Specification III.E
+ * "Disk Format: Level 1E - Global Heap"): "GCOL", version 1, 3 reserved bytes, the collection size
+ * (size of lengths, the header included, at least 4096), then objects aligned to 8: u16 index (0:
+ * the free space), u16 reference count, 4 reserved bytes, the object size (size of lengths) and the
+ * data padded to 8. Checked: the signature and version, the collection inside the file, every
+ * object inside the collection as libhdf5 walks them, the referenced index present (not 0), its size
+ * at most sequence length x base size, and vlen-of-vlen data inside it in turn. */
+
+#define HG_ALIGN(x) (((uint64_t)(x) + 7) / 8 * 8)
+#define HG_MAX_VLEN_DEPTH 8
+
+typedef struct { /* the last collection read (attributes refer to a few collections many times) */
+    uint64_t addr, size;
+    unsigned char *buf;
+} hg_gcol;
+
+static int check_vlen(hg *g, hg_gcol *gc, const unsigned char *e, const unsigned char *base, size_t basen, int depth);
+
+/* The disk size of one element of the datatype at p (n bytes, already checked by check_dtype). */
+static uint64_t disk_size(const hg *g, const unsigned char *p) {
+    return (p[0] & 0x0F) == 9 ? 4u + g->sa + 4u : le(p + 4, 4);
+}
+
+/* The global heap collection at addr into gc. */
+static int load_gcol(hg *g, hg_gcol *gc, uint64_t addr) {
+    if (gc->buf && gc->addr == addr) return 0;
+    free(gc->buf);
+    gc->buf = NULL;
+    unsigned char *h = hg_read(g, addr, 8 + g->sl);
+    if (!h) return WC_EFORMAT;
+    uint64_t csz = le(h + 8, g->sl);
+    int bad = memcmp(h, "GCOL", 4) != 0 || h[4] != 1;
+    free(h);
+    if (bad) return hg_fail(g, "global heap collection at address %llu without its signature", (unsigned long long)addr);
+    if (csz < 4096 || csz > HG_MAX_CHUNK || addr > g->fsize || csz > g->fsize - addr)
+        return hg_fail(g, "global heap collection of %llu bytes at address %llu outside the %llu-byte file",
+                       (unsigned long long)csz, (unsigned long long)addr, (unsigned long long)g->fsize);
+    gc->buf = hg_read(g, addr, csz);
+    if (!gc->buf) return WC_EFORMAT;
+    gc->addr = addr;
+    gc->size = csz;
+    return 0;
+}
+
+/* One variable-length value at e whose base datatype is at base (basen bytes). */
+static int check_vlen(hg *g, hg_gcol *gc, const unsigned char *e, const unsigned char *base, size_t basen, int depth) {
+    if (depth > HG_MAX_VLEN_DEPTH) return hg_fail(g, "variable-length data nested too deeply");
+    uint64_t seq = le(e, 4), addr = le(e + 4, g->sa), want = le(e + 4 + g->sa, 4);
+    if (addr == 0) return 0; /* a nil sequence: libhdf5 reads nothing */
+    int rc = load_gcol(g, gc, addr);
+    if (rc) return rc;
+    uint64_t hdr = HG_ALIGN(8 + g->sl), ohdr = HG_ALIGN(8 + g->sl), p = hdr, osz = 0, odat = 0;
+    int found = 0;
+    while (p < gc->size) { /* the objects, walked as H5HG__cache_heap_deserialize walks them */
+        if (p + ohdr > gc->size) break; /* too small for an object: free space */
+        const unsigned char *o = gc->buf + p;
+        unsigned idx = (unsigned)le(o, 2);
+        uint64_t sz = le(o + 8, g->sl);
+        if (sz > gc->size) {
+            rc = hg_fail(g, "global heap object %u of %llu bytes in a %llu-byte collection", idx, (unsigned long long)sz,
+                         (unsigned long long)gc->size);
+            break;
+        }
+        uint64_t need = idx > 0 ? ohdr + HG_ALIGN(sz) : sz;
+        if (need < ohdr || need > gc->size - p) {
+            rc = hg_fail(g, "global heap object %u of %llu bytes runs past its %llu-byte collection at address %llu", idx,
+                         (unsigned long long)sz, (unsigned long long)gc->size, (unsigned long long)addr);
+            break;
+        }
+        if (idx == want && idx > 0) {
+            found = 1;
+            osz = sz;
+            odat = p + ohdr;
+        }
+        p += need;
+    }
+    if (rc) return rc;
+    if (!found)
+        return hg_fail(g, "global heap object %llu not in the collection at address %llu", (unsigned long long)want,
+                       (unsigned long long)addr);
+    uint64_t bsz = disk_size(g, base);
+    if ((double)osz > (double)seq * (double)bsz)
+        return hg_fail(g, "global heap object %llu of %llu bytes for a sequence of %llu x %llu bytes",
+                       (unsigned long long)want, (unsigned long long)osz, (unsigned long long)seq, (unsigned long long)bsz);
+    if ((base[0] & 0x0F) == 9) { /* a sequence of sequences: each points into a collection again */
+        size_t n = (size_t)(osz / bsz);
+        unsigned char *copy = malloc(osz ? (size_t)osz : 1); /* gc->buf changes with the next collection */
+        if (!copy) return hg_fail(g, "out of memory");
+        memcpy(copy, gc->buf + odat, (size_t)osz);
+        for (size_t i = 0; i < n && !rc; i++) rc = check_vlen(g, gc, copy + i * bsz, base + 8, basen - 8, depth + 1);
+        free(copy);
+    }
+    return rc;
+}
+
 /* An attribute message. */
 static int check_attr(hg *g, const unsigned char *p, size_t n) {
     if (n < 8) return hg_fail(g, "attribute message cut short");
@@ -277,9 +389,12 @@ static int check_attr(hg *g, const unsigned char *p, size_t n) {
     o += PAD(nsz);
     if (dsz == 0 || o + PAD(dsz) > n) return hg_fail(g, "attribute %s: datatype of %zu bytes outside the message", name, dsz);
     uint64_t elsz = 0;
+    const unsigned char *dt = p + o;
+    g->vlen_in_container = 0;
     if (!(flags & 1)) {
-        size_t k = check_dtype(g, p + o, dsz, &elsz, 0);
+        size_t k = check_dtype(g, dt, dsz, &elsz, 0);
         if (!k) return WC_EFORMAT;
+        elsz = disk_size(g, dt); /* a vlen's declared size is its memory size; on disk it is a heap ID */
     }
     o += PAD(dsz);
     if (ssz == 0 || o + PAD(ssz) > n) return hg_fail(g, "attribute %s: dataspace of %zu bytes outside the message", name, ssz);
@@ -289,7 +404,16 @@ static int check_attr(hg *g, const unsigned char *p, size_t n) {
 #undef PAD
     if (!(flags & 3) && ne * (double)elsz > (double)(n - (o < n ? o : n)))
         return hg_fail(g, "attribute %s: %.0f values of %llu bytes outside the message", name, ne, (unsigned long long)elsz);
-    return 0;
+    if (flags & 3) return 0;
+    if (g->vlen_in_container) return hg_fail(g, "attribute %s: variable-length data inside a compound or array", name);
+    if ((dt[0] & 0x0F) != 9) return 0;
+    hg_gcol gc = {0, 0, NULL};
+    int rc = 0;
+    g->attr = name;
+    for (size_t i = 0; i < (size_t)ne && !rc; i++) rc = check_vlen(g, &gc, p + o + i * elsz, dt + 8, dsz - 8, 0);
+    g->attr = NULL;
+    free(gc.buf);
+    return rc;
 }
 
 /* One message of an object header. */
@@ -461,12 +585,24 @@ int io_h5_check_object(const char *path, hid_t fid, const char *name, char *err,
         hg_close(&g);
         return rc;
     }
-    g.obj = name;
-    /* the link's target address, read from the parent group (the object itself is not opened) */
-    H5L_info_t li;
-    if (H5Lexists(fid, name, H5P_DEFAULT) > 0 && H5Lget_info(fid, name, &li, H5P_DEFAULT) >= 0 &&
-        li.type == H5L_TYPE_HARD)
-        rc = check_header(&g, (uint64_t)li.u.address);
+    /* the root group and every group on the way first: finding the link makes libhdf5 read each
+     * group's local heap and B-tree (a damaged root heap size asked malloc for 2.9 GB in H5Lexists) */
+    g.obj = "/";
+    H5O_info_t oi;
+    if (H5Oget_info_by_name2(fid, "/", &oi, H5O_INFO_BASIC, H5P_DEFAULT) < 0) rc = hg_fail(&g, "no root group");
+    else rc = check_header(&g, (uint64_t)oi.addr);
+    char part[512];
+    size_t nl = strlen(name);
+    for (size_t i = 1; !rc && i <= nl && nl < sizeof part; i++) {
+        if (name[i] != '/' && name[i] != 0) continue;
+        memcpy(part, name, i);
+        part[i] = 0;
+        g.obj = part;
+        /* the link's target address, read from the parent group (the object itself is not opened) */
+        H5L_info_t li;
+        if (H5Lexists(fid, part, H5P_DEFAULT) <= 0 || H5Lget_info(fid, part, &li, H5P_DEFAULT) < 0) break;
+        if (li.type == H5L_TYPE_HARD) rc = check_header(&g, (uint64_t)li.u.address);
+    }
     hg_close(&g);
     return rc;
 }

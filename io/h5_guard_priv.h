@@ -17,7 +17,8 @@ void io_h5_begin(io_h5_state *s);
 void io_h5_end(const io_h5_state *s);
 
 /* Check the object header the hard link `name` (absolute, e.g. "/trajectories_data") points to in
- * the open file fid of path: every message inside its chunk, every attribute message's name,
+ * the open file fid of path, and before it the root group's and every group's on the way (their
+ * local heaps and B-tree roots included, which finding the link reads): every message inside its chunk, every attribute message's name,
  * datatype, dataspace and data inside the message, datatype layouts that HDF5's converters can
  * follow. WC_OK when HDF5 may iterate its attributes, WC_EFORMAT ("FILE: NAME: ...") when not;
  * WC_OK too when the link does not exist (the reader reports that). */
