@@ -117,40 +117,27 @@ static int report_errors(const char *tab) {
     return any;
 }
 
-/* The table atomically, then the per-strain summary (printed, and its table and plot) and the
- * distance plot. 0, or -1 (printed). */
-static int write_outputs(const fit_opts *fo, const predict_fit_def *d, const char *tab, size_t tablen) {
+/* The table, the per-strain summary (printed, and its table and plot) and the distance plot as
+ * one transaction: all of them replace what was there, or none does. 0, or -1 (printed). */
+static int write_outputs(const fit_opts *fo, const predict_fit_def *d, const batch_paths *files, const char *tab,
+                         size_t tablen) {
     char err[1024] = "";
-    io_atomic a;
-    if (io_atomic_open(&a, fo->out, err, sizeof err) != WC_OK) {
-        fprintf(stderr, "%s\n", err);
-        return -1;
-    }
-    if (fwrite(tab, 1, tablen, a.f) != tablen || ferror(a.f)) {
-        fprintf(stderr, "%s: write failed\n", fo->out);
-        io_atomic_abort(&a);
-        return -1;
-    }
-    if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
-        fprintf(stderr, "%s\n", err);
-        return -1;
-    }
-    int rc = 0;
+    wc_txn *t = wc_txn_begin();
+    FILE *f = NULL;
+    int rc = t ? WC_OK : wc_fail(WC_ENOMEM, err, sizeof err, "%s: out of memory", fo->out);
+    for (int i = 0; rc == WC_OK && i < files->n; i++) rc = wc_txn_input(t, files->v[i]);
+    if (rc == WC_OK) rc = wc_txn_file(t, fo->out, &f, err, sizeof err);
+    if (rc == WC_OK && fwrite(tab, 1, tablen, f) != tablen) rc = wc_fail(WC_EWRITE, err, sizeof err, "%s: write failed", fo->out);
     batch_strain *st = NULL;
-    int ns = batch_table_strains(tab, &st); /* from the table's own text (the same for a merged table) */
-    if (ns >= 0) {
-        batch_strain_print(strcmp(fo->out, "-") == 0 ? stderr : stdout, st, ns);
-        if (batch_strain_files(st, ns, fo->stable, fo->plot, err, sizeof err) != 0) {
-            fprintf(stderr, "%s\n", err);
-            rc = -1;
-        }
-    }
+    int ns = rc == WC_OK ? batch_table_strains(tab, &st) : -1; /* from the table's own text (as merge does) */
+    if (ns >= 0 && batch_strain_files(t, st, ns, fo->stable, fo->plot, err, sizeof err) != 0) rc = WC_EWRITE;
+    if (rc == WC_OK && d->distances && batch_fit_distance_plot(t, tab, fo->dplot, err, sizeof err) != 0) rc = WC_EWRITE;
+    if (rc == WC_OK) rc = wc_txn_commit(t, err, sizeof err); /* every write checked, then all renamed */
+    else wc_txn_abort(t);
+    if (rc != WC_OK) fprintf(stderr, "%s\n", err);
+    else if (ns >= 0) batch_strain_print(strcmp(fo->out, "-") == 0 ? stderr : stdout, st, ns);
     free(st);
-    if (d->distances && batch_fit_distance_plot(tab, fo->dplot, err, sizeof err) != 0) {
-        fprintf(stderr, "%s\n", err);
-        rc = -1;
-    }
-    return rc;
+    return rc == WC_OK ? 0 : -1;
 }
 
 /* The tasks of this shard: resumed from the journal or fitted, in parallel. */
@@ -267,7 +254,7 @@ int cmd_fit(int argc, char **argv) {
         goto done;
     }
     int failed = report_errors(tab);
-    if (write_outputs(&fo, &d, tab, tablen) == 0 && !failed) status = CLI_EXIT_OK;
+    if (write_outputs(&fo, &d, &files, tab, tablen) == 0 && !failed) status = CLI_EXIT_OK;
 done:
     free(tab);
     for (int j = 0; text && j < files.n; j++) free(text[j]);

@@ -39,22 +39,31 @@ static const cli_cmd k_cmd = {
     "2 bad usage.\n",
     2, -1, "expected OUT.csv and at least one PART.csv", NULL};
 
-/* The per-strain summary of a fit table (columns strain, K, diverged, error): printed, and the
- * strain table and plot when asked for. 0, or -1 (reported). */
-static int strain_summary(const char *table, const char *out, const char *stable, const char *plot) {
+/* OUT, and for a fit table (columns strain, K, diverged, error) the strain table and plot when
+ * asked for, as one transaction (all or none); the per-strain summary printed after the commit.
+ * 0, or -1 (reported). */
+static int write_outputs(const char *table, size_t len, const char *out, const char *stable, const char *plot,
+                         const char *const *parts, int nparts) {
     batch_strain *st = NULL;
     int ns = batch_table_strains(table, &st);
-    if (ns < 0) {
-        if (!stable && !plot) return 0; /* a sweep table */
+    if (ns < 0 && (stable || plot)) {
         fprintf(stderr, "wormcrawl merge: --strain-table / --plot need a fit table (columns strain, K, diverged, error)\n");
         return -1;
     }
-    batch_strain_print(strcmp(out, "-") == 0 ? stderr : stdout, st, ns);
     char err[1024] = "";
-    int rc = batch_strain_files(st, ns, stable, plot, err, sizeof err);
-    if (rc) fprintf(stderr, "%s\n", err);
+    wc_txn *t = wc_txn_begin();
+    FILE *f = NULL;
+    int rc = t ? WC_OK : wc_fail(WC_ENOMEM, err, sizeof err, "%s: out of memory", out);
+    for (int i = 0; rc == WC_OK && i < nparts; i++) rc = wc_txn_input(t, parts[i]);
+    if (rc == WC_OK) rc = wc_txn_file(t, out, &f, err, sizeof err);
+    if (rc == WC_OK && fwrite(table, 1, len, f) != len) rc = wc_fail(WC_EWRITE, err, sizeof err, "%s: write failed", out);
+    if (rc == WC_OK && ns >= 0 && batch_strain_files(t, st, ns, stable, plot, err, sizeof err) != 0) rc = WC_EWRITE;
+    if (rc == WC_OK) rc = wc_txn_commit(t, err, sizeof err);
+    else wc_txn_abort(t);
+    if (rc != WC_OK) fprintf(stderr, "%s\n", err);
+    else if (ns >= 0) batch_strain_print(strcmp(out, "-") == 0 ? stderr : stdout, st, ns);
     free(st);
-    return rc;
+    return rc == WC_OK ? 0 : -1;
 }
 
 int cmd_merge(int argc, char **argv) {
@@ -65,22 +74,14 @@ int cmd_merge(int argc, char **argv) {
     const char *out = args.pos[0];
     char *table = NULL, err[1024] = "";
     size_t len = 0;
-    io_atomic a;
     int status = CLI_EXIT_RUNTIME;
     const char *outs[3] = {out, mo.stable, mo.plot};
     if (wc_txn_check(outs, 3, (const char *const *)args.pos + 1, args.npos - 1, err, sizeof err) != WC_OK) {
         fprintf(stderr, "wormcrawl merge: %s\n", err); /* e.g. OUT.csv is one of the parts */
     } else if (batch_merge((const char *const *)args.pos + 1, args.npos - 1, &table, &len, err, sizeof err) != 0) {
         fprintf(stderr, "wormcrawl merge: %s\n", err);
-    } else if (io_atomic_open(&a, out, err, sizeof err) != WC_OK) {
-        fprintf(stderr, "%s\n", err);
-    } else if (fwrite(table, 1, len, a.f) != len || ferror(a.f)) {
-        fprintf(stderr, "%s: write failed\n", out);
-        io_atomic_abort(&a);
-    } else if (io_atomic_commit(&a, err, sizeof err) != WC_OK) {
-        fprintf(stderr, "%s\n", err);
-    } else {
-        status = strain_summary(table, out, mo.stable, mo.plot) == 0 ? CLI_EXIT_OK : CLI_EXIT_RUNTIME;
+    } else if (write_outputs(table, len, out, mo.stable, mo.plot, (const char *const *)args.pos + 1, args.npos - 1) == 0) {
+        status = CLI_EXIT_OK;
     }
     free(table);
     cli_args_free(&args);

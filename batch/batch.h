@@ -156,8 +156,8 @@ int batch_fit_table(const predict_fit_def *d, char **texts, const int *ids, int 
  * shard count (never 0). */
 uint64_t batch_fit_run_id(const predict_fit_def *d, const batch_paths *files, const batch_shard *sh);
 /* The Fig.-2B figure (plot_distances_png) from a fit table's text with the distance columns,
- * written atomically to png. */
-int batch_fit_distance_plot(const char *table, const char *png, char *err, size_t errlen);
+ * written to png as an output of the transaction txn (committed or aborted by the caller). */
+int batch_fit_distance_plot(wc_txn *txn, const char *table, const char *png, char *err, size_t errlen);
 
 /* ---- merging shard tables ----------------------------------------------------------------------- */
 
@@ -204,8 +204,9 @@ double batch_bound(const char *field);
  * malloc'd), -1 on error. */
 int batch_table_strains(const char *table, batch_strain **out);
 /* Write the strain table (CSV, when table is not NULL) and the Fig.-3A plot (PNG, strains
- * ordered by median K, when plot is not NULL), atomically; 0, or -1 with the message in err. */
-int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot, char *err,
+ * ordered by median K, when plot is not NULL) as outputs of the transaction txn (the caller
+ * commits them with its other outputs, or aborts); 0, or -1 with the message in err. */
+int batch_strain_files(wc_txn *txn, const batch_strain *s, int n, const char *table, const char *plot, char *err,
                        size_t errlen);
 
 #ifdef __cplusplus

@@ -35,8 +35,11 @@ static uint64_t hash_opts(const predict_fit_def *d) {
     snprintf(opts, sizeof opts, "fit %s|%s|%d|%s|%.17g|%d|%d|%d", WORMCRAWL_VERSION, d->read.worm ? d->read.worm : "",
              d->read.max_frames, d->read.eigen_basis ? d->read.eigen_basis : "", d->max_gap_s, (int)d->method,
              d->body_frame, d->robust);
+    /* the limits (--max-frames, --max-memory): a row fitted under other limits is not reused */
+    size_t l = strlen(opts);
+    snprintf(opts + l, sizeof opts - l, "|limits %lld frames %zu bytes", d->read.limit_frames, d->read.limit_bytes);
     if (d->read.fps > 0 || d->read.um_per_px > 0 || d->read.min_frames > 0) { /* calibration overrides */
-        size_t l = strlen(opts);
+        l = strlen(opts);
         snprintf(opts + l, sizeof opts - l, "|fps %.17g|um/px %.17g|min %d", d->read.fps, d->read.um_per_px,
                  d->read.min_frames);
     }
@@ -121,7 +124,7 @@ static int column(char **f, int nh, const char *name) {
     return -1;
 }
 
-int batch_fit_distance_plot(const char *table, const char *png, char *err, size_t errlen) {
+int batch_fit_distance_plot(wc_txn *txn, const char *table, const char *png, char *err, size_t errlen) {
     const char *p = table;
     char **f = NULL;
     int nh = batch_csv_record(&p, &f);
@@ -149,18 +152,15 @@ int batch_fit_distance_plot(const char *table, const char *png, char *err, size_
         }
         batch_csv_free(f, nf);
     }
-    io_atomic a;
+    FILE *pf = NULL;
     char e[1024] = "";
     if (rc != WC_OK) {
         snprintf(err, errlen, "%s: out of memory", png);
-    } else if ((rc = io_atomic_open(&a, png, e, sizeof e)) != WC_OK) {
+    } else if ((rc = wc_txn_file(txn, png, &pf, e, sizeof e)) != WC_OK) {
         snprintf(err, errlen, "%s", e);
-    } else if (plot_distances_png(pt, n, "distance travelled relative to the best fit", a.f, e, sizeof e) != 0) {
-        io_atomic_abort(&a);
+    } else if (plot_distances_png(pt, n, "distance travelled relative to the best fit", pf, e, sizeof e) != 0) {
         snprintf(err, errlen, "%s", e);
         rc = WC_EWRITE;
-    } else if ((rc = io_atomic_commit(&a, e, sizeof e)) != WC_OK) {
-        snprintf(err, errlen, "%s", e);
     }
     free(pt);
     return rc;

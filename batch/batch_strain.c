@@ -173,22 +173,18 @@ static int cmp_bar(const void *a, const void *b) {
     return strcmp(x->strain, y->strain);
 }
 
-/* One output file: written through fn into an atomic file; 0 or -1 with err. */
-static int write_one(const char *path, int (*fn)(FILE *, const void *, char *, size_t), const void *ctx, char *err,
-                     size_t errlen) {
-    io_atomic a;
+/* One output file of transaction t, written through fn (committed with the others by the caller);
+ * 0 or -1 with err. */
+static int write_one(wc_txn *t, const char *path, int (*fn)(FILE *, const void *, char *, size_t), const void *ctx,
+                     char *err, size_t errlen) {
+    FILE *f = NULL;
     char e[1024] = "";
-    if (io_atomic_open(&a, path, e, sizeof e) != WC_OK) {
+    if (wc_txn_file(t, path, &f, e, sizeof e) != WC_OK) {
         snprintf(err, errlen, "%s", e);
         return -1;
     }
-    if (fn(a.f, ctx, e, sizeof e) != 0) {
+    if (fn(f, ctx, e, sizeof e) != 0) {
         snprintf(err, errlen, "%s: %s", path, e[0] ? e : "write failed");
-        io_atomic_abort(&a);
-        return -1;
-    }
-    if (io_atomic_commit(&a, e, sizeof e) != WC_OK) {
-        snprintf(err, errlen, "%s", e);
         return -1;
     }
     return 0;
@@ -210,10 +206,11 @@ static int plot_fn(FILE *f, const void *ctx, char *err, size_t errlen) {
     return plot_strains_png(t->bars, t->n, "K per strain (bar 25-75 %, line 95 % interval)", f, err, errlen);
 }
 
-int batch_strain_files(const batch_strain *s, int n, const char *table, const char *plot, char *err, size_t errlen) {
+int batch_strain_files(wc_txn *txn, const batch_strain *s, int n, const char *table, const char *plot, char *err,
+                       size_t errlen) {
     strains t = {s, n, NULL};
     int status = 0;
-    if (table && write_one(table, table_fn, &t, err, errlen) != 0) status = -1;
+    if (table && write_one(txn, table, table_fn, &t, err, errlen) != 0) status = -1;
     if (plot && status == 0) {
         plot_strain_bar *b = malloc(sizeof *b * (size_t)(n > 0 ? n : 1));
         if (!b) {
@@ -233,7 +230,7 @@ int batch_strain_files(const batch_strain *s, int n, const char *table, const ch
         }
         qsort(b, (size_t)n, sizeof *b, cmp_bar);
         t.bars = b;
-        if (write_one(plot, plot_fn, &t, err, errlen) != 0) status = -1;
+        if (write_one(txn, plot, plot_fn, &t, err, errlen) != 0) status = -1;
         free(b);
     }
     return status;

@@ -6,7 +6,8 @@
  *   output = input         predict -o / --plot (also through a symbolic link), fit -o, merge
  *                          OUT = a part, sweep -o = the scene: refused, the input byte-identical
  *   together or none       predict -o k.csv --plot DIR fails and k.csv keeps its old bytes; run -o
- *                          r with r/summary.json unwritable leaves r/worm.wcon as it was
+ *                          r with r/summary.json unwritable leaves r/worm.wcon as it was; fit's
+ *                          table, strain table and plots: one unwritable, none replaced
  *   write-through          -o FIFO writes into the FIFO (still a FIFO), -o LINK replaces the
  *                          link's target and keeps the link
  *   signals                SIGTERM / SIGINT during render leaves no temporary and exits 128+sig;
@@ -15,7 +16,9 @@
  *   merge identity         parts of runs with another --seconds, another --no-timing, or a row
  *                          edited by hand are refused
  *   journal                a damaged record is not reused; the journal is replaced, never
- *                          rewritten in place; --no-timing rows are keyed apart from timed ones
+ *                          rewritten in place; --no-timing rows are keyed apart from timed ones;
+ *                          fit --resume does not reuse rows fitted under other --max-frames /
+ *                          --max-memory limits
  *   usage                  run's bad option values exit 2 (as sweep's); render --msaa 8 is a
  *                          usage error before any reading; output to /dev/full exits 1 with a
  *                          message; sweep refuses an unwritable table before running a task */
@@ -170,6 +173,37 @@ static void t_outputs_together(void **s) {
     assert_true(file_contains(e, "summary.json"));
     assert_int_equal(tu_leftovers(wc), 0);
     assert_int_equal(tu_leftovers(pc), 0);
+    /* fit: the table, strain table and plots are one transaction; a strain table that cannot be
+     * written (/dev/full: written through, the write fails) leaves the old table as it was */
+    const char *kf = in_dir("kfit.csv"), *sf = in_dir("kfit-strains.csv"), *pf = in_dir("kfit.png"),
+               *df = in_dir("kfit-dist.png");
+    assert_int_equal(tu_write_file(kf, "old\n", 4), 0);
+    assert_int_equal(tu_write_file(pf, "old png", 7), 0);
+    if (access("/dev/full", W_OK) == 0) {
+        assert_int_equal(sh("'%s' fit '%s' -o '%s' --strain-table /dev/full --plot '%s' >/dev/null 2>'%s'", W, g_in, kf,
+                            pf, e), 1);
+        assert_true(holds(kf, "old\n"));
+        assert_true(holds(pf, "old png"));
+        assert_true(file_contains(e, "/dev/full"));
+        assert_int_equal(tu_leftovers(kf), 0);
+        assert_int_equal(tu_leftovers(pf), 0);
+    } else {
+        print_message("SKIP: no /dev/full (fit's outputs together)\n");
+    }
+    /* the distance plot's place taken by a non-empty directory: nothing replaced either */
+    assert_int_equal(sh("mkdir -p '%s/x'", df), 0);
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' --strain-table '%s' --plot-distances '%s' >/dev/null 2>'%s'", W, g_in, kf,
+                        sf, df, e), 1);
+    assert_true(holds(kf, "old\n"));
+    assert_false(tu_exists(sf));
+    assert_int_equal(sh("rm -rf '%s'", df), 0);
+    /* and all of them when all can be written */
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' --strain-table '%s' --plot '%s' --plot-distances '%s' >/dev/null 2>'%s'", W,
+                        g_in, kf, sf, pf, df, e), 0);
+    assert_true(file_contains(kf, "file,worm,strain"));
+    assert_true(file_contains(sf, "strain,n,median_K"));
+    assert_false(holds(pf, "old png"));
+    assert_true(tu_exists(df));
 }
 
 /* ---- write-through: FIFOs and links ------------------------------------------------------------- */
@@ -237,6 +271,25 @@ static void t_signals(void **s) {
                             W, g_scene, t, e), 0);
         assert_int_equal(sh("test $(wc -l < '%s') -eq 7", t), 0);
     }
+}
+
+/* ---- fit --resume: rows are keyed by the limits they were fitted under ------------------------- */
+
+static void t_fit_resume_limits(void **s) {
+    (void)s;
+    const char *W = tu_cli(), *e = in_dir("e.txt"), *k = in_dir("kres.csv");
+    assert_int_equal(sh("rm -f '%s' '%s.done'", k, k), 0);
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' >/dev/null 2>'%s'", W, g_in, k, e), 0);
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' --resume -v >/dev/null 2>'%s'", W, g_in, k, e), 0);
+    assert_true(file_contains(e, "0 run, 1 resumed")); /* the same options: the row is reused */
+    /* a lower frame limit: the row fitted under the default one must not be reused */
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' --resume -v --max-frames 5 >/dev/null 2>'%s'", W, g_in, k, e), 1);
+    assert_true(file_contains(e, "1 run, 0 resumed"));
+    assert_true(file_contains(e, "frame limit of 5"));
+    /* a lower memory limit: the same */
+    assert_int_equal(sh("'%s' fit '%s' -o '%s' --resume -v --max-memory 1k >/dev/null 2>'%s'", W, g_in, k, e), 1);
+    assert_true(file_contains(e, "1 run, 0 resumed"));
+    assert_true(file_contains(e, "memory limit"));
 }
 
 /* ---- merge: one run's parts only ------------------------------------------------------------------ */
@@ -397,6 +450,7 @@ int main(void) {
         cmocka_unit_test(t_merge_identity),   cmocka_unit_test(t_journal),
         cmocka_unit_test(t_run_usage_exit_2), cmocka_unit_test(t_lost_stdout),
         cmocka_unit_test(t_sweep_checks_output_first), cmocka_unit_test(t_txn_rename_all_or_none),
+        cmocka_unit_test(t_fit_resume_limits),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
