@@ -21,7 +21,8 @@
  * element size) inside the message; datatype messages (0x03, and inside attributes) of every
  * class parsed with bounds, with fixed-point and floating-point bit fields inside the type's
  * size (HDF5's converters index bits by them); dataspace messages (0x01): rank at most 32, the
- * dimensions inside the message; an old-style group's local heap and B-tree root; the global heap
+ * dimensions inside the message; a compact dataset's data (layout message 0x08) inside the message
+ * and as large as its extent; an old-style group's local heap and B-tree root; the global heap
  * objects a variable-length attribute refers to (see "variable-length data" below). Shared messages
  * are checked for bounds only. Attributes in dense
  * storage (a fractal heap, version-2 headers with many attributes) are not reached by this walk.
@@ -83,6 +84,8 @@ typedef struct {
     /* what the last header held (for datasets) */
     int has_space, has_stab, has_links;
     uint64_t stab_btree, stab_heap; /* an old-style group's B-tree and local heap */
+    int compact;                    /* a compact data layout, holding compact_size bytes */
+    uint64_t compact_size;
     double nelem, elsize;
 } hg;
 
@@ -416,6 +419,35 @@ static int check_attr(hg *g, const unsigned char *p, size_t n) {
     return rc;
 }
 
+/* A data layout message (File Format Specification IV.A.2.i "The Data Layout Message"): a compact
+ * dataset's raw data is held in the message, and libhdf5 1.10 copies the dataset's extent out of
+ * it without comparing the two (a 200-byte read past a shorter buffer in H5D__scatgath_read);
+ * the size is checked against the message here and against the extent in check_header. */
+static int check_layout(hg *g, const unsigned char *p, size_t n) {
+    if (n < 2) return hg_fail(g, "data layout message cut short");
+    unsigned ver = p[0];
+    if (ver < 1 || ver > 4) return hg_fail(g, "data layout version %u", ver);
+    uint64_t sz, at;
+    if (ver >= 3) {
+        if (p[1] != 0) return 0; /* contiguous, chunked or virtual: the data are elsewhere in the file */
+        if (n < 4) return hg_fail(g, "compact data layout cut short");
+        sz = le(p + 2, 2);
+        at = 4;
+    } else {
+        if (n < 8) return hg_fail(g, "data layout message cut short");
+        unsigned nd = p[1];
+        if (p[2] != 0) return 0;
+        at = 8 + 4u * nd; /* no address for a compact layout; then the dimensions */
+        if (at + 4 > n) return hg_fail(g, "compact data layout cut short");
+        sz = le(p + at, 4);
+        at += 4;
+    }
+    if (sz > n - at) return hg_fail(g, "compact data of %llu bytes outside the %zu-byte layout message", (unsigned long long)sz, n);
+    g->compact = 1;
+    g->compact_size = sz;
+    return 0;
+}
+
 /* One message of an object header. */
 static int check_msg(hg *g, unsigned type, unsigned mflags, const unsigned char *p, size_t n, uint64_t *cont,
                      int *ncont) {
@@ -425,9 +457,10 @@ static int check_msg(hg *g, unsigned type, unsigned mflags, const unsigned char 
     case 0x03: {
         uint64_t sz;
         if (!check_dtype(g, p, n, &sz, 0)) return WC_EFORMAT;
-        g->elsize = (double)sz;
+        g->elsize = (double)disk_size(g, p);
         return 0;
     }
+    case 0x08: return check_layout(g, p, n);
     case 0x0C: return check_attr(g, p, n);
     case 0x10:
         if (n < g->sa + g->sl) return hg_fail(g, "continuation message cut short");
@@ -475,7 +508,8 @@ static int check_stab(hg *g) {
 
 /* The object header at addr. */
 static int check_header(hg *g, uint64_t addr) {
-    g->has_space = g->has_stab = g->has_links = 0;
+    g->has_space = g->has_stab = g->has_links = g->compact = 0;
+    g->compact_size = 0;
     g->nelem = 0;
     g->elsize = 0;
     unsigned char *h = hg_read(g, addr, 16);
@@ -540,6 +574,9 @@ static int check_header(hg *g, uint64_t addr) {
         free(c);
     }
     if (!rc && g->has_stab) rc = check_stab(g);
+    if (!rc && g->compact && g->has_space && g->nelem * g->elsize > (double)g->compact_size)
+        rc = hg_fail(g, "compact dataset of %.0f x %.0f bytes holds only %llu", g->nelem, g->elsize,
+                     (unsigned long long)g->compact_size);
     return rc;
 }
 
