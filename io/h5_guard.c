@@ -48,6 +48,7 @@
 #include <sys/stat.h>
 #include <threads.h>
 #include <unistd.h>
+#include <zlib.h>
 
 /* ---- HDF5 state ---- */
 
@@ -90,6 +91,7 @@ typedef struct {
 } hg;
 
 static int hg_fail(hg *g, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int check_chunks(hg *g, hid_t d);
 static int hg_fail(hg *g, const char *fmt, ...) {
     if (g->failed) return WC_EFORMAT;
     g->failed = 1;
@@ -111,9 +113,9 @@ static uint64_t le(const unsigned char *p, unsigned n) {
     return v;
 }
 
-/* n bytes at file address addr (relative to the base address) into a malloc'd buffer. */
-static unsigned char *hg_read(hg *g, uint64_t addr, uint64_t n) {
-    if (addr > g->fsize || g->base > g->fsize - addr || n > g->fsize - g->base - addr || n > HG_MAX_CHUNK) {
+/* n bytes (at most max) at file address addr (relative to the base address) into a malloc'd buffer. */
+static unsigned char *hg_read_max(hg *g, uint64_t addr, uint64_t n, uint64_t max) {
+    if (addr > g->fsize || g->base > g->fsize - addr || n > g->fsize - g->base - addr || n > max) {
         hg_fail(g, "%llu bytes at address %llu lie outside the %llu-byte file", (unsigned long long)n,
                 (unsigned long long)addr, (unsigned long long)g->fsize);
         return NULL;
@@ -135,6 +137,8 @@ static unsigned char *hg_read(hg *g, uint64_t addr, uint64_t n) {
     }
     return b;
 }
+
+static unsigned char *hg_read(hg *g, uint64_t addr, uint64_t n) { return hg_read_max(g, addr, n, HG_MAX_CHUNK); }
 
 /* ---- datatypes and dataspaces ---- */
 
@@ -639,8 +643,146 @@ int io_h5_check_object(const char *path, hid_t fid, const char *name, char *err,
         H5L_info_t li;
         if (H5Lexists(fid, part, H5P_DEFAULT) <= 0 || H5Lget_info(fid, part, &li, H5P_DEFAULT) < 0) break;
         if (li.type == H5L_TYPE_HARD) rc = check_header(&g, (uint64_t)li.u.address);
+        if (!rc && li.type == H5L_TYPE_HARD && i == nl && g.has_space && !g.has_stab && !g.has_links) { /* a dataset */
+            hid_t d = H5Dopen2(fid, name, H5P_DEFAULT);
+            if (d >= 0) {
+                rc = check_chunks(&g, d);
+                H5Dclose(d);
+            }
+        }
     }
     hg_close(&g);
+    return rc;
+}
+
+/* ---- the chunks of a filtered dataset ----
+ *
+ * libhdf5 1.10 runs a chunk's stored bytes through the dataset's filters and then copies the
+ * chunk's full size out of whatever the filters returned (a damaged deflate stream that gave 164
+ * bytes where the chunk holds 200 was read past its buffer in H5D__scatgath_read). So every stored
+ * chunk of a filtered dataset a reader reads is unfiltered here first, the way libhdf5 would
+ * (filters applied last first, those the chunk's filter mask skips left out): fletcher32 drops
+ * its 4-byte checksum, shuffle keeps the size, deflate is inflated with zlib (nothing kept). The
+ * result must be exactly the chunk's size. Other filters (szip, n-bit, scale-offset, plugins) are
+ * refused. A chunk is found by its coordinates (H5Dget_chunk_info_by_coord: libhdf5's own chunk
+ * index lookup, the one H5Dread makes). Cost: each stored chunk read and inflated once more. */
+
+#define HG_MAX_CHUNK_BYTES (64u << 20) /* a chunk over 64 MB is damage (Tierpsy, MATLAB: kB to 1 MB) */
+#define HG_MAX_CHUNK_POSITIONS 4000000.0
+
+/* Inflate in (n bytes) into out (cap bytes); the output's size, or (size_t)-1 when the stream is
+ * damaged or gives more than cap. */
+static size_t hg_inflate(const unsigned char *in, size_t n, unsigned char *out, size_t cap) {
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit(&z) != Z_OK) return (size_t)-1;
+    z.next_in = (unsigned char *)in;
+    z.avail_in = (uInt)n;
+    z.next_out = out;
+    z.avail_out = (uInt)cap;
+    int zr = inflate(&z, Z_FINISH);
+    size_t got = (size_t)z.total_out;
+    inflateEnd(&z);
+    return zr == Z_STREAM_END ? got : (size_t)-1;
+}
+
+static int check_chunks(hg *g, hid_t d) {
+    hid_t pl = H5Dget_create_plist(d);
+    if (pl < 0) return 0; /* (libhdf5 fails the read itself) */
+    int rc = 0, nf = H5Pget_layout(pl) == H5D_CHUNKED ? H5Pget_nfilters(pl) : 0;
+    H5Z_filter_t fid[32];
+    unsigned shuf[32];
+    hsize_t cd[32] = {0}, dims[32] = {0};
+    int nd = nf > 0 ? H5Pget_chunk(pl, 32, cd) : 0;
+    if (nf > 32) rc = hg_fail(g, "%d filters", nf);
+    for (int i = 0; !rc && i < nf; i++) {
+        unsigned flags = 0, conf = 0, cdv[8] = {0};
+        size_t ncd = 8;
+        fid[i] = H5Pget_filter2(pl, (unsigned)i, &flags, &ncd, cdv, 0, NULL, &conf);
+        shuf[i] = ncd > 0 ? cdv[0] : 0;
+        if (fid[i] != H5Z_FILTER_DEFLATE && fid[i] != H5Z_FILTER_SHUFFLE && fid[i] != H5Z_FILTER_FLETCHER32)
+            rc = hg_fail(g, "filter %d (only deflate, shuffle and fletcher32 are read)", (int)fid[i]);
+    }
+    H5Pclose(pl);
+    if (rc || nf <= 0) return rc;
+    hid_t sp = H5Dget_space(d), ty = H5Dget_type(d);
+    int nds = sp >= 0 ? H5Sget_simple_extent_dims(sp, dims, NULL) : -1;
+    size_t esz = ty >= 0 ? H5Tget_size(ty) : 0;
+    if (sp >= 0) H5Sclose(sp);
+    if (ty >= 0) H5Tclose(ty);
+    if (nd <= 0 || nds != nd || esz == 0) return 0; /* libhdf5 refuses the read */
+    double cbytes = (double)esz, npos = 1, claim = (double)esz;
+    for (int k = 0; k < nd; k++) {
+        if (cd[k] == 0) return hg_fail(g, "chunk dimension %d is 0", k);
+        cbytes *= (double)cd[k];
+        claim *= (double)dims[k];
+        npos *= (double)((dims[k] + cd[k] - 1) / cd[k]);
+    }
+    if (cbytes > HG_MAX_CHUNK_BYTES) return hg_fail(g, "chunks of %.0f bytes", cbytes);
+    /* an extent far beyond the bytes stored: the callers refuse it before any read (the reader's
+     * and the tree walk's "claims N bytes of data but the file stores M"), so not walked here */
+    if (claim > 1100.0 * (double)H5Dget_storage_size(d) + cbytes) return 0;
+    if (npos > HG_MAX_CHUNK_POSITIONS) return hg_fail(g, "%.0f chunks", npos);
+    size_t cb = (size_t)cbytes, cap = cb + 4u * (unsigned)nf + 1; /* room for checksums inside deflate */
+    unsigned char *a = malloc(cap), *b = malloc(cap);
+    if (!a || !b) {
+        free(a);
+        free(b);
+        return hg_fail(g, "out of memory");
+    }
+    hsize_t idx[32] = {0}, off[32];
+    for (double pos = 0; !rc && pos < npos; pos++) {
+        for (int k = 0; k < nd; k++) off[k] = idx[k] * cd[k];
+        unsigned mask = 0;
+        haddr_t addr = HADDR_UNDEF;
+        hsize_t size = 0;
+        if (H5Dget_chunk_info_by_coord(d, off, &mask, &addr, &size) < 0) {
+            rc = hg_fail(g, "its chunk index cannot be read");
+            break;
+        }
+        if (addr != HADDR_UNDEF && size > 0) { /* a stored chunk (else the fill value) */
+            unsigned char *raw = hg_read_max(g, (uint64_t)addr, (uint64_t)size, cap + 4096 + cb / 8 + 64);
+            if (!raw) {
+                rc = WC_EFORMAT;
+                break;
+            }
+            unsigned char *cur = raw;
+            size_t len = (size_t)size;
+            for (int i = nf - 1; i >= 0 && len != (size_t)-1; i--) {
+                if (mask & (1u << i)) continue;
+                if (fid[i] == H5Z_FILTER_FLETCHER32) {
+                    len = len >= 4 ? len - 4 : (size_t)-1;
+                } else if (fid[i] == H5Z_FILTER_DEFLATE) {
+                    unsigned char *out = cur == a ? b : a;
+                    len = hg_inflate(cur, len, out, cap);
+                    cur = out;
+                } else if (shuf[i] > 1 && len <= cap) { /* shuffle: bytes of each element gathered */
+                    unsigned char *out = cur == a ? b : a;
+                    size_t es = shuf[i], ne = len / es;
+                    for (size_t e = 0; e < ne; e++)
+                        for (size_t j = 0; j < es; j++) out[e * es + j] = cur[j * ne + e];
+                    memcpy(out + ne * es, cur + ne * es, len - ne * es);
+                    cur = out;
+                }
+            }
+            free(raw);
+            if (len != cb) {
+                char at[200] = "";
+                for (int k = 0; k < nd && strlen(at) < 150; k++)
+                    snprintf(at + strlen(at), sizeof at - strlen(at), "%s%llu", k ? "," : "", (unsigned long long)off[k]);
+                if (len == (size_t)-1)
+                    rc = hg_fail(g, "the chunk at (%s) does not unfilter (damaged deflate stream or checksum)", at);
+                else
+                    rc = hg_fail(g, "the chunk at (%s) unfilters to %zu bytes, not its %zu", at, len, cb);
+            }
+        }
+        for (int k = nd - 1; k >= 0; k--) { /* the next position, last dimension fastest */
+            if (++idx[k] * cd[k] < dims[k]) break;
+            idx[k] = 0;
+        }
+    }
+    free(a);
+    free(b);
     return rc;
 }
 
@@ -689,6 +831,10 @@ static int walk_object(walk *w, uint64_t addr) {
             return WC_ELIMIT;
         }
         hid_t d = H5Oopen_by_addr(w->fid, (haddr_t)addr);
+        if (d >= 0 && H5Iget_type(d) == H5I_DATASET && (rc = check_chunks(w->g, d)) != 0) {
+            H5Oclose(d);
+            return rc;
+        }
         if (d >= 0 && H5Iget_type(d) == H5I_DATASET) {
             double stored = (double)H5Dget_storage_size(d), chunk = 0;
             hid_t pl = H5Dget_create_plist(d);
