@@ -103,6 +103,7 @@ static int hg_fail(hg *g, const char *fmt, ...) {
         va_end(ap);
         snprintf(g->err, g->errlen, "%s: %s: %s%s%s%s (damaged HDF5 structure)", g->path, g->obj[0] ? g->obj : "/",
                  g->attr ? "attribute " : "", g->attr ? g->attr : "", g->attr ? ": " : "", msg);
+        wc_escape_line(g->err, g->errlen); /* object names come from the file */
     }
     return WC_EFORMAT;
 }
@@ -827,6 +828,7 @@ static int walk_object(walk *w, uint64_t addr) {
             if (w->g->err && w->g->errlen)
                 snprintf(w->g->err, w->g->errlen, "%s: %s: %.0f elements need %.3g MB, over the memory limit of %.3g MB",
                          w->g->path, w->name, nelem, nelem * 8.0 / 1e6, w->budget / 1e6);
+            wc_escape_line(w->g->err, w->g->errlen);
             w->g->failed = 1;
             return WC_ELIMIT;
         }
@@ -852,6 +854,7 @@ static int walk_object(walk *w, uint64_t addr) {
                 if (w->g->err && w->g->errlen)
                     snprintf(w->g->err, w->g->errlen, "%s: %s: claims %.0f bytes of data but the file stores %.0f (damaged dataset)",
                              w->g->path, w->name, nelem * esz, stored);
+                wc_escape_line(w->g->err, w->g->errlen);
                 w->g->failed = 1;
                 return WC_EFORMAT;
             }

@@ -36,8 +36,8 @@ int io_zip_guard(const char *path, size_t budget, char *err, size_t errlen) {
     zip_close(za);
     double allowed = (double)budget / IO_ZIP_BYTES_PER_TEXT_BYTE;
     if (total > allowed) {
-        if (err && errlen)
-            snprintf(err, errlen,
+        if (err && errlen) /* (wc_fail escapes the entry name: a fuzzed name held a newline) */
+            wc_fail(WC_ELIMIT, err, errlen,
                      "%s: archive: its entries decompress to %.1f MB (%s: %.1f MB), more than the %.1f MB of text the "
                      "memory limit of %.3g MB allows",
                      path, total / 1e6, bname, biggest / 1e6, allowed / 1e6, (double)budget / 1e6);
