@@ -32,6 +32,7 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)   # render/: offscreen GL (link -lOSMesa alone, no -lGL/GLU)
 pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)   # render/: PNG frames
 pkg_check_modules(SIMDJSON IMPORTED_TARGET simdjson)         # io/: fast WCON path (optional module)
+pkg_check_modules(LIBDEFLATE IMPORTED_TARGET libdeflate)     # io/: MAT v5 inflate (optional; else zlib)
 
 # Warnings as errors on project code only.
 set(WC_WARN -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
@@ -109,6 +110,22 @@ foreach(d MATIO:io/matio_api.c HDF5:io/hdf5_api.c LIBZIP:io/zip_api.c ODE:sim/od
     set_source_files_properties(${_src} PROPERTIES COMPILE_DEFINITIONS "WC_SONAME=\"${_soname}\"")
   endif()
 endforeach()
+# libdeflate (io/deflate_api.c): optional, opened with dlopen like the above; without its header
+# compressed MAT v5 variables are inflated by zlib (the same bytes, half the speed).
+if(LIBDEFLATE_FOUND)
+  target_include_directories(wormcrawl_objects PRIVATE ${LIBDEFLATE_INCLUDE_DIRS})
+  set(_defs WC_HAVE_LIBDEFLATE)
+  foreach(_lib ${LIBDEFLATE_LINK_LIBRARIES})
+    if(WC_READELF AND _lib MATCHES "\\.so")
+      execute_process(COMMAND ${WC_READELF} -d ${_lib} OUTPUT_VARIABLE _dyn ERROR_QUIET)
+      if(_dyn MATCHES "soname: \\[([^]]+)\\]")
+        list(APPEND _defs "WC_SONAME=\"${CMAKE_MATCH_1}\"")
+        break()
+      endif()
+    endif()
+  endforeach()
+  set_source_files_properties(io/deflate_api.c PROPERTIES COMPILE_DEFINITIONS "${_defs}")
+endif()
 set(WC_LIB_DEPS)
 set(WC_LIB_PC_MODULES)
 foreach(d ${WC_LIB_PC})

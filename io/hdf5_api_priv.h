@@ -40,6 +40,10 @@
     X(H5Pclose) \
     X(H5Pcreate) \
     X(H5Pget_chunk) \
+    X(H5Pget_filter2) \
+    X(H5Pget_nfilters) \
+    X(H5Dget_chunk_storage_size) \
+    X(H5Dread_chunk) \
     X(H5Pget_layout) \
     X(H5Pset_obj_track_times) \
     X(H5Sclose) \
@@ -142,6 +146,10 @@ int io_hdf5_load(char *err, size_t errlen);
 #define H5Pclose (*io_hdf5.H5Pclose)
 #define H5Pcreate (*io_hdf5.H5Pcreate)
 #define H5Pget_chunk (*io_hdf5.H5Pget_chunk)
+#define H5Pget_filter2 (*io_hdf5.H5Pget_filter2)
+#define H5Pget_nfilters (*io_hdf5.H5Pget_nfilters)
+#define H5Dget_chunk_storage_size (*io_hdf5.H5Dget_chunk_storage_size)
+#define H5Dread_chunk (*io_hdf5.H5Dread_chunk)
 #define H5Pget_layout (*io_hdf5.H5Pget_layout)
 #define H5Pset_obj_track_times (*io_hdf5.H5Pset_obj_track_times)
 #define H5Sclose (*io_hdf5.H5Sclose)

@@ -87,7 +87,7 @@ static const char *const k_ext_csv[] = {".csv", NULL};
 static const io_reader k_readers[] = {
     {"wcon", sniff_wcon, k_ext_wcon, io_read_wcon, 0},
     {"npy-kymogram", sniff_npy, k_ext_npy, io_read_npy_kymogram, 0},
-    {"wt2-mat", sniff_mat, k_ext_mat, io_read_wt2_mat_unlocked, 1},
+    {"wt2-mat", sniff_mat, k_ext_mat, io_read_wt2_mat, 0}, /* locks itself for v7.3 only */
     {"eigenworm", sniff_mat, k_ext_mat, io_read_eigenworm_unlocked, 1},
     {"tierpsy", sniff_hdf5, k_ext_hdf5, io_read_tierpsy_unlocked, 1},
     {"csv", NULL, k_ext_csv, io_read_csv, 0},

@@ -22,13 +22,17 @@
  * elements than the data element holds; structs and cells with fewer sub-elements than they
  * claim; nesting deeper than 32; compressed data that do not inflate or inflate past the memory
  * limit; and a file whose decoded arrays would need more than the memory limit. A compressed
- * element is inflated once here (into memory, bounded by the limit) and once more by libmatio.
+ * element is inflated once here, into memory bounded by the limit (inflate_once; libdeflate when
+ * installed). io_mat5_open keeps what the walk found (mat_guard_priv.h): io/mat.c reads MAT v5
+ * from that tree and does not open libmatio for it.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "io/io.h"
 #include "io/mat_guard_priv.h"
+#include "io/deflate_api_priv.h"
 
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -63,7 +67,64 @@ typedef struct {
     double budget;     /* bytes */
     double decoded;    /* bytes libmatio will allocate, so far */
     int failed;
+    io_mat5_doc *doc;  /* io_mat5_open: the tree being built (NULL: check only) */
 } guard;
+
+/* ---- the tree io_mat5_open keeps: nodes in an arena, data left where the walk found them ---- */
+
+typedef struct arena_block {
+    struct arena_block *next;
+    size_t used, cap;
+    max_align_t data[];
+} arena_block;
+
+struct io_mat5_doc {
+    unsigned char *map; /* the file, mapped */
+    size_t mapn;
+    unsigned char **bufs; /* inflated miCOMPRESSED elements */
+    size_t nbufs, capbufs;
+    io_mat_node **vars; /* top-level variables in file order */
+    size_t nvars, capvars;
+    arena_block *arena;
+};
+
+static void *arena_alloc(io_mat5_doc *d, size_t n) {
+    n = (n + 15) & ~(size_t)15;
+    arena_block *b = d->arena;
+    if (!b || b->cap - b->used < n) {
+        size_t cap = n > 60000 ? n : 60000;
+        b = malloc(sizeof *b + cap);
+        if (!b) return NULL;
+        b->next = d->arena;
+        b->used = 0;
+        b->cap = cap;
+        d->arena = b;
+    }
+    void *r = (unsigned char *)b->data + b->used;
+    b->used += n;
+    memset(r, 0, n);
+    return r;
+}
+
+static char *arena_str(io_mat5_doc *d, const unsigned char *s, size_t n) {
+    size_t k = 0;
+    while (k < n && s[k]) k++;
+    char *r = arena_alloc(d, k + 1);
+    if (r) memcpy(r, s, k);
+    return r;
+}
+
+static int push(void ***v, size_t *n, size_t *cap, void *x) {
+    if (*n == *cap) {
+        size_t c = *cap ? 2 * *cap : 16;
+        void **nv = realloc(*v, c * sizeof *nv);
+        if (!nv) return -1;
+        *v = nv;
+        *cap = c;
+    }
+    (*v)[(*n)++] = x;
+    return 0;
+}
 
 static uint32_t rd32(const guard *g, const unsigned char *p) {
     uint32_t v;
@@ -139,7 +200,7 @@ static int read_elem(guard *g, const unsigned char *p, size_t n, elem *e, const 
     return 0;
 }
 
-static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *parent, int depth);
+static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *parent, int depth, io_mat_node **out);
 
 /* The name of a sub-variable for messages: parent.field, parent{i}, or the array's own name. */
 static void child_place(char *out, size_t n, const char *parent, const char *field, long long index) {
@@ -147,11 +208,18 @@ static void child_place(char *out, size_t n, const char *parent, const char *fie
     else snprintf(out, n, "%s{%lld}", parent, index + 1);
 }
 
-/* The contents of one miMATRIX element (p, n = its data bytes). */
-static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *place, int depth) {
+/* The contents of one miMATRIX element (p, n = its data bytes). With out (io_mat5_open), *out
+ * is its node in the tree, as libmatio would describe it. */
+static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *place, int depth, io_mat_node **out) {
     if (depth > GUARD_MAX_DEPTH) return fail(g, WC_EFORMAT, "%s: nested more than %d levels deep", place, GUARD_MAX_DEPTH);
     g->decoded += GUARD_VAR_COST;
-    if (n == 0) return 0; /* an empty placeholder (cells, struct fields) */
+    io_mat_node *node = NULL;
+    if (out) {
+        node = *out = arena_alloc(g->doc, sizeof *node);
+        if (!node) return fail(g, WC_ENOMEM, "%s: out of memory", place);
+        node->swap = g->swap;
+    }
+    if (n == 0) return 0; /* an empty placeholder (cells, struct fields): libmatio's empty variable */
     elem fl, dm, nm;
     if (read_elem(g, p, n, &fl, place)) return WC_EFORMAT;
     if (fl.type != MI_UINT32 || fl.nbytes != 8) return fail(g, WC_EFORMAT, "%s: damaged array flags", place);
@@ -172,6 +240,16 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
         numel *= (double)d;
         if (so < sizeof shape - 16) so += (size_t)snprintf(shape + so, sizeof shape - so, "%s%d", i ? " x " : "", d);
     }
+    if (node) {
+        node->cls = cls;
+        node->is_complex = cplx;
+        node->is_logical = (flags >> 9) & 1;
+        node->rank = rank;
+        size_t *dims = arena_alloc(g->doc, (size_t)rank * sizeof *dims);
+        if (!dims) return fail(g, WC_ENOMEM, "%s: out of memory", place);
+        for (int i = 0; i < rank; i++) dims[i] = (size_t)(int32_t)rd32(g, dm.data + 4 * i);
+        node->dims = dims;
+    }
     if (numel > 9.0e15) return fail(g, WC_EFORMAT, "%s: impossible size %s", place, shape);
     g->decoded += 8.0 * rank;
     p += dm.total;
@@ -184,6 +262,8 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
         for (size_t i = 0; i < k; i++) name[i] = (char)(nm.data[i] >= 0x20 && nm.data[i] < 0x7F ? nm.data[i] : '?');
         name[k] = 0;
         place = name[0] ? name : "(unnamed variable)";
+        if (node && !(node->name = arena_str(g->doc, nm.data, nm.nbytes)))
+            return fail(g, WC_ENOMEM, "%s: out of memory", place);
     }
     p += nm.total;
     n -= nm.total;
@@ -199,6 +279,12 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
                 return fail(g, WC_EFORMAT, "%s: claims %s elements (%.0f bytes) but holds %u bytes (damaged dimensions)",
                             place, shape, need, d.nbytes);
             g->decoded += numel * 8.0; /* libmatio converts to the class type: at most 8 bytes each */
+            if (node && part == 0) {
+                node->type = (int)d.type;
+                node->elsize = mi_size(d.type);
+                node->data = d.data;
+                node->nbytes = d.nbytes;
+            }
             p += d.total;
             n -= d.total;
         }
@@ -210,7 +296,7 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
             if (n == 0) return fail(g, WC_EFORMAT, "%s: claims %s cells but holds %.0f", place, shape, i);
             if (read_elem(g, p, n, &c, cp)) return WC_EFORMAT;
             if (c.type != MI_MATRIX) return fail(g, WC_EFORMAT, "%s: cell is not an array (type %u)", cp, c.type);
-            int r = check_matrix(g, c.data, c.nbytes, cp, depth + 1);
+            int r = check_matrix(g, c.data, c.nbytes, cp, depth + 1, NULL); /* cells: checked, not kept */
             if (r) return r;
             p += c.total;
             n -= c.total;
@@ -237,6 +323,15 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
         p += e.total;
         n -= e.total;
         g->decoded += (double)nfields * (flen + 16.0);
+        if (node) {
+            node->nfields = (unsigned)nfields;
+            node->fieldnames = arena_alloc(g->doc, nfields * sizeof *node->fieldnames + 1);
+            if (numel == 1) node->fields = arena_alloc(g->doc, nfields * sizeof *node->fields + 1);
+            if (!node->fieldnames || (numel == 1 && !node->fields)) return fail(g, WC_ENOMEM, "%s: out of memory", place);
+            for (size_t k = 0; k < nfields; k++)
+                if (!(node->fieldnames[k] = arena_str(g->doc, names + k * flen, flen)))
+                    return fail(g, WC_ENOMEM, "%s: out of memory", place);
+        }
         for (double i = 0; i < numel; i++) {
             for (size_t k = 0; k < nfields; k++) {
                 char fname[72], cp[300];
@@ -251,8 +346,10 @@ static int check_matrix(guard *g, const unsigned char *p, size_t n, const char *
                                 shape, nfields);
                 if (read_elem(g, p, n, &c, cp)) return WC_EFORMAT;
                 if (c.type != MI_MATRIX) return fail(g, WC_EFORMAT, "%s: field is not an array (type %u)", cp, c.type);
-                int r = check_matrix(g, c.data, c.nbytes, cp, depth + 1);
+                io_mat_node *child = NULL;
+                int r = check_matrix(g, c.data, c.nbytes, cp, depth + 1, node ? &child : NULL);
                 if (r) return r;
+                if (node && node->fields && i == 0) node->fields[k] = child;
                 p += c.total;
                 n -= c.total;
             }
@@ -329,7 +426,59 @@ static double inflate_to(const unsigned char *src, size_t n, unsigned char *out,
 /* Inflate a miCOMPRESSED element: its size first (nothing kept), then into a buffer of exactly
  * that size, so a bomb is refused before anything is allocated for it. Returns a malloc'd
  * buffer or NULL (error written, *code set). */
+/* The first 8 inflated bytes of src (the tag of the array it holds): 0, or -1. */
+static int peek_tag(const unsigned char *src, size_t n, unsigned char tag[8]) {
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit(&z) != Z_OK) return -1;
+    z.next_in = (unsigned char *)src;
+    z.avail_in = (uInt)(n < (1u << 30) ? n : (1u << 30));
+    z.next_out = tag;
+    z.avail_out = 8;
+    int zr;
+    do zr = inflate(&z, Z_NO_FLUSH);
+    while (zr == Z_OK && z.avail_out > 0);
+    inflateEnd(&z);
+    return z.avail_out == 0 ? 0 : -1;
+}
+
+/* One pass, when the element gives its own size: the first 8 inflated bytes are the tag of the
+ * array it holds (type, byte count), so a buffer of that size plus 8 bytes of slack is allocated
+ * -- if it is within the budget and within what deflate can expand n bytes to (1032:1), so that
+ * no header makes us allocate more than the data could fill -- and the stream inflated into it
+ * once (libdeflate when installed, else zlib). NULL when the stream does not end within that
+ * buffer or anything else is off: the caller then goes the two-pass way, whose verdict and
+ * message it reports. */
+static unsigned char *inflate_once(guard *g, const unsigned char *src, size_t n, size_t *outn) {
+    unsigned char tag[8];
+    if (peek_tag(src, n, tag)) return NULL;
+    uint32_t a = rd32(g, tag);
+    if (a >> 16 || a != MI_MATRIX) return NULL;
+    double claimed = 8.0 + rd32(g, tag + 4);
+    if (claimed > g->budget || claimed > 1032.0 * (double)n + 4096.0) return NULL;
+    size_t cap = (size_t)claimed + 8;
+    unsigned char *buf = malloc(cap);
+    if (!buf) return NULL;
+    size_t got = 0;
+    if (!io_deflate_zlib(src, n, buf, cap, &got)) {
+        const char *why = "";
+        double t = inflate_to(src, n, buf, (double)cap, &why);
+        got = t < 0 ? cap : (size_t)t;
+    }
+    if (got >= cap) { /* did not end within the buffer (or damaged) */
+        free(buf);
+        return NULL;
+    }
+    *outn = got;
+    return buf;
+}
+
 static unsigned char *inflate_elem(guard *g, const unsigned char *src, size_t n, size_t *outn, long idx, int *code) {
+    unsigned char *once = inflate_once(g, src, n, outn);
+    if (once) {
+        *code = 0;
+        return once;
+    }
     const char *why = "";
     double size = inflate_to(src, n, NULL, g->budget, &why);
     if (size == -2) {
@@ -356,8 +505,10 @@ static unsigned char *inflate_elem(guard *g, const unsigned char *src, size_t n,
     return buf;
 }
 
-int io_mat5_guard(const char *path, size_t budget, char *err, size_t errlen) {
-    guard g = {path, err, errlen, 0, (double)budget, 0, 0};
+/* The walk of io_mat5_guard and io_mat5_open: with doc, the file stays mapped, inflated elements
+ * are kept and every top-level variable gets its node. */
+static int walk_file(const char *path, size_t budget, io_mat5_doc *doc, char *err, size_t errlen) {
+    guard g = {path, err, errlen, 0, (double)budget, 0, 0, doc};
     int fd = open(path, O_RDONLY);
     if (fd < 0) return put_err(WC_EOPEN, err, errlen, "%s: cannot open: %s", path, strerror(errno));
     struct stat st;
@@ -373,12 +524,17 @@ int io_mat5_guard(const char *path, size_t budget, char *err, size_t errlen) {
     unsigned char *map = mmap(NULL, size, PROT_READ, MAP_PRIVATE, fd, 0);
     close(fd);
     if (map == MAP_FAILED) return put_err(WC_EOPEN, err, errlen, "%s: cannot map: %s", path, strerror(errno));
+    if (doc) {
+        doc->map = map;
+        doc->mapn = size;
+        (void)posix_madvise(map, size, POSIX_MADV_SEQUENTIAL);
+    }
     uint16_t one = 1;
     int little = *(unsigned char *)&one == 1;
     /* "IM" as the two bytes of the u16 0x4D49 written in the file's order */
     int file_le = map[126] == 'I' && map[127] == 'M';
     if (!file_le && !(map[126] == 'M' && map[127] == 'I')) {
-        munmap(map, size);
+        if (!doc) munmap(map, size);
         return put_err(WC_EFORMAT, err, errlen, "%s: file: bad endian indicator in the MAT header", path);
     }
     g.swap = file_le != little;
@@ -411,19 +567,67 @@ int io_mat5_guard(const char *path, size_t budget, char *err, size_t errlen) {
             size_t un = 0;
             unsigned char *u = inflate_elem(&g, map + off + 8, nb, &un, idx, &rc);
             if (!u) break;
+            if (doc && push((void ***)&doc->bufs, &doc->nbufs, &doc->capbufs, u)) {
+                free(u);
+                rc = fail(&g, WC_ENOMEM, "file: variable %ld: out of memory", idx);
+                break;
+            }
             elem e;
+            io_mat_node *var = NULL;
             if (read_elem(&g, u, un, &e, place) == 0) {
-                if (e.type == MI_MATRIX) rc = check_matrix(&g, e.data, e.nbytes, "", 0);
+                if (e.type == MI_MATRIX) rc = check_matrix(&g, e.data, e.nbytes, "", 0, doc ? &var : NULL);
                 else rc = fail(&g, WC_EFORMAT, "%s: compressed element holds type %u, not an array", place, e.type);
             } else {
                 rc = WC_EFORMAT;
             }
-            free(u);
+            if (!doc) free(u);
+            else if (!rc && push((void ***)&doc->vars, &doc->nvars, &doc->capvars, var))
+                rc = fail(&g, WC_ENOMEM, "file: variable %ld: out of memory", idx);
         } else if (type == MI_MATRIX) {
-            rc = check_matrix(&g, map + off + 8, nb, "", 0);
+            io_mat_node *var = NULL;
+            rc = check_matrix(&g, map + off + 8, nb, "", 0, doc ? &var : NULL);
+            if (doc && !rc && push((void ***)&doc->vars, &doc->nvars, &doc->capvars, var))
+                rc = fail(&g, WC_ENOMEM, "file: variable %ld: out of memory", idx);
         }
         off = end;
     }
-    munmap(map, size);
+    if (!doc) munmap(map, size);
     return rc;
+}
+
+int io_mat5_guard(const char *path, size_t budget, char *err, size_t errlen) {
+    return walk_file(path, budget, NULL, err, errlen);
+}
+
+int io_mat5_open(const char *path, size_t budget, io_mat5_doc **out, char *err, size_t errlen) {
+    *out = NULL;
+    io_mat5_doc *doc = calloc(1, sizeof *doc);
+    if (!doc) return put_err(WC_ENOMEM, err, errlen, "%s: out of memory", path);
+    int rc = walk_file(path, budget, doc, err, errlen);
+    if (rc) {
+        io_mat5_close(doc);
+        return rc;
+    }
+    *out = doc;
+    return WC_OK;
+}
+
+const io_mat_node *io_mat5_var(const io_mat5_doc *doc, const char *name) {
+    for (size_t i = 0; doc && i < doc->nvars; i++)
+        if (doc->vars[i]->name && strcmp(doc->vars[i]->name, name) == 0) return doc->vars[i];
+    return NULL;
+}
+
+void io_mat5_close(io_mat5_doc *doc) {
+    if (!doc) return;
+    if (doc->map) munmap(doc->map, doc->mapn);
+    for (size_t i = 0; i < doc->nbufs; i++) free(doc->bufs[i]);
+    free(doc->bufs);
+    free(doc->vars);
+    while (doc->arena) {
+        arena_block *b = doc->arena;
+        doc->arena = b->next;
+        free(b);
+    }
+    free(doc);
 }

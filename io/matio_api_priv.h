@@ -17,6 +17,8 @@
     X(Mat_VarGetNumberOfFields) \
     X(Mat_VarGetStructFieldnames) \
     X(Mat_VarRead) \
+    X(Mat_VarReadData) \
+    X(Mat_VarReadInfo) \
     /* end */
 
 typedef struct io_matio_api {
@@ -38,5 +40,7 @@ int io_matio_load(char *err, size_t errlen);
 #define Mat_VarGetNumberOfFields (*io_matio.Mat_VarGetNumberOfFields)
 #define Mat_VarGetStructFieldnames (*io_matio.Mat_VarGetStructFieldnames)
 #define Mat_VarRead (*io_matio.Mat_VarRead)
+#define Mat_VarReadData (*io_matio.Mat_VarReadData)
+#define Mat_VarReadInfo (*io_matio.Mat_VarReadInfo)
 #endif
 #endif

@@ -7,6 +7,7 @@ PKGS=(
   libyajl-dev                               # streaming JSON (WCON)
   libsimdjson-dev                           # fast WCON reading (optional module; yajl is the fallback)
   libmatio-dev libhdf5-dev zlib1g-dev       # Worm Tracker 2 .mat (v5 and v7.3), Tierpsy HDF5
+  libdeflate-dev                            # MAT v5: inflating compressed variables (optional; zlib otherwise)
   libzip-dev                                # .wcon.zip
   libbz2-dev liblzma-dev libzstd-dev libssl-dev  # what libzip.pc's static link names (-lbz2,
                                             # -llzma, -lzstd, -lssl -lcrypto: Debian 12 and 13),

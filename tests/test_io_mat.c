@@ -42,6 +42,7 @@ typedef struct {
     size_t nlen;
     int inf_at;      /* put +Inf at x(point 1, frame 2) */
     int partial_nan; /* NaN at x(point 3, frame 2) only */
+    int plain;       /* write uncompressed */
 } feat_spec;
 
 static double sx(size_t p, size_t f) { return 1000.0 + 10.0 * (double)p + 3.25 * (double)f; }
@@ -112,7 +113,7 @@ static void write_features(const char *path, const feat_spec *sp) {
             add(morph, "length", dbl(NULL, 1, sp->len ? sp->nlen : 5, sp->len ? sp->len : dflt_len));
             add(worm, "morphology", morph);
         }
-        assert_int_equal(Mat_VarWrite(mat, worm, MAT_COMPRESSION_ZLIB), 0);
+        assert_int_equal(Mat_VarWrite(mat, worm, sp->plain ? MAT_COMPRESSION_NONE : MAT_COMPRESSION_ZLIB), 0);
         Mat_VarFree(worm);
     }
     if (!sp->no_info) {
@@ -128,7 +129,7 @@ static void write_features(const char *path, const feat_spec *sp) {
         add(ew, "ventralSide", str(NULL, "clockwise"));
         add(exper, "worm", ew);
         add(info, "experiment", exper);
-        assert_int_equal(Mat_VarWrite(mat, info, MAT_COMPRESSION_ZLIB), 0);
+        assert_int_equal(Mat_VarWrite(mat, info, sp->plain ? MAT_COMPRESSION_NONE : MAT_COMPRESSION_ZLIB), 0);
         Mat_VarFree(info);
     }
     Mat_Close(mat);
@@ -542,6 +543,112 @@ static void t_truncated_v5(void **s) {
     remove(p);
 }
 
+
+/* MAT v5 is read from io/mat5_guard.c's own walk of the file, not by libmatio, and a v7.3
+ * skeleton chunk by chunk through HDF5 (io/mat.c): the skeletons,
+ * frame rate and length must be libmatio's, bit for bit (libmatio is the reference here), on the
+ * real recording and on synthetic files written by libmatio compressed and uncompressed. */
+static const matvar_t *mv_field(const matvar_t *s, const char *name) {
+    return s ? Mat_VarGetStructFieldByName((matvar_t *)s, name, 0) : NULL;
+}
+
+static void same_as_libmatio(const char *path) {
+    mat_t *mat = Mat_Open(path, MAT_ACC_RDONLY);
+    assert_non_null(mat);
+    matvar_t *worm = Mat_VarRead(mat, "worm"), *info = Mat_VarRead(mat, "info");
+    assert_non_null(worm);
+    assert_non_null(info);
+    const matvar_t *skel = mv_field(mv_field(worm, "posture"), "skeleton");
+    const matvar_t *vx = mv_field(skel, "x"), *vy = mv_field(skel, "y");
+    const matvar_t *fps = mv_field(mv_field(mv_field(info, "video"), "resolution"), "fps");
+    assert_non_null(vx);
+    assert_non_null(vy);
+    assert_non_null(fps);
+    assert_int_equal(vx->data_type, MAT_T_DOUBLE);
+    io_recording r;
+    char err[512] = "";
+    assert_int_equal(io_read_wt2_mat(path, NULL, &r, err, sizeof err), WC_OK);
+    const io_worm *w = &r.worms[0];
+    assert_int_equal((size_t)w->npts, vx->dims[0]);
+    assert_int_equal((size_t)w->nframes, vx->dims[1]);
+    assert_true(w->fps == *(const double *)fps->data);
+    const double *X = vx->data, *Y = vy->data;
+    size_t np = (size_t)w->npts, nblank = 0;
+    for (size_t f = 0; f < (size_t)w->nframes; f++) {
+        int finite = 1;
+        for (size_t p = 0; p < np; p++) finite &= isfinite(X[f * np + p]) && isfinite(Y[f * np + p]);
+        if (!finite) { /* a frame with any NaN is blanked whole (io_blank_partial_frames) */
+            for (size_t p = 0; p < np; p++) assert_true(isnan(w->x[f * np + p]) && isnan(w->y[f * np + p]));
+            nblank++;
+            continue;
+        }
+        assert_memory_equal(w->x + f * np, X + f * np, np * sizeof(double));
+        assert_memory_equal(w->y + f * np, Y + f * np, np * sizeof(double));
+    }
+    assert_true(nblank < (size_t)w->nframes);
+    const matvar_t *len = mv_field(mv_field(worm, "morphology"), "length");
+    if (len && len->nbytes) {
+        double s = 0;
+        size_t k = 0;
+        for (size_t i = 0; i < len->nbytes / sizeof(double); i++)
+            if (isfinite(((const double *)len->data)[i])) {
+                s += ((const double *)len->data)[i];
+                k++;
+            }
+        if (k) assert_true(w->length_um == s / (double)k);
+    }
+    io_recording_free(&r);
+    Mat_VarFree(worm);
+    Mat_VarFree(info);
+    Mat_Close(mat);
+}
+
+static void t_v5_same_as_libmatio(void **s) {
+    (void)s;
+    const char *p = tu_tmppath("libmatio_v5.mat");
+    feat_spec plain = {.xc = 30, .plain = 1}, packed = {.xc = 300};
+    write_features(p, &plain);
+    same_as_libmatio(p);
+    write_features(p, &packed);
+    same_as_libmatio(p);
+    /* v7.3: the skeleton read chunk by chunk (io/mat.c read_chunks_v73), several chunks of frames
+     * and a partial last one; and only the first frames of it */
+    feat_spec v73 = {.xc = 9000, .ver = MAT_FT_MAT73};
+    write_features(p, &v73);
+    same_as_libmatio(p);
+    io_read_def rd = io_read_default_def();
+    rd.max_frames = 4500;
+    io_recording all, part;
+    char err[512] = "";
+    assert_int_equal(io_read_wt2_mat(p, NULL, &all, err, sizeof err), WC_OK);
+    assert_int_equal(io_read_wt2_mat(p, &rd, &part, err, sizeof err), WC_OK);
+    assert_int_equal(part.worms[0].nframes, 4500);
+    assert_memory_equal(part.worms[0].x, all.worms[0].x, 4500 * 49 * sizeof(double));
+    assert_memory_equal(part.worms[0].y, all.worms[0].y, 4500 * 49 * sizeof(double));
+    io_recording_free(&all);
+    io_recording_free(&part);
+    remove(p);
+    TU_SHARED_OR_SKIP(path, WT2);
+    same_as_libmatio(path);
+    /* the eigenworm basis (v5, uncompressed) the same way */
+    TU_SHARED_OR_SKIP(bpath, "eigenworms/eigenWorms.mat");
+    double *e = NULL;
+    int nb = 0, na = 0;
+    assert_int_equal(io_read_eigen_basis(bpath, &e, &nb, &na, err, sizeof err), WC_OK);
+    mat_t *mat = Mat_Open(bpath, MAT_ACC_RDONLY);
+    assert_non_null(mat);
+    matvar_t *v = Mat_VarRead(mat, "eigenWorms");
+    assert_non_null(v);
+    assert_int_equal(v->dims[0], (size_t)nb);
+    assert_int_equal(v->dims[1], (size_t)na);
+    for (int r = 0; r < nb; r++)
+        for (int c = 0; c < na; c++)
+            assert_memory_equal(&e[r * na + c], (const double *)v->data + (size_t)c * nb + r, sizeof(double));
+    Mat_VarFree(v);
+    Mat_Close(mat);
+    free(e);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(t_real_file),      cmocka_unit_test(t_real_vs_octave),
@@ -550,6 +657,7 @@ int main(void) {
         cmocka_unit_test(t_synthetic_v73),  cmocka_unit_test(t_one_frame),
         cmocka_unit_test(t_length_optional), cmocka_unit_test(t_partial_nan_frame),
         cmocka_unit_test(t_malformed),      cmocka_unit_test(t_truncated_v5),
+        cmocka_unit_test(t_v5_same_as_libmatio),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
