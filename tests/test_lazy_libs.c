@@ -70,7 +70,7 @@ static void t_cli_start_up(void **st) {
     assert_int_equal(tu_run(cmd, &out), 0);
     static const char *const heavy[] = {"libhdf5", "libmatio", "libzip", "libode", "libcurl",
                                         "libcrypto", "libcairo", "libfontconfig", "libfreetype",
-                                        "libX11", NULL};
+                                        "libX11", "libdeflate", NULL};
     for (int i = 0; heavy[i]; i++) {
         if (strstr(out, heavy[i])) print_message("the CLI links %s:\n%s\n", heavy[i], out);
         assert_null(strstr(out, heavy[i]));
