@@ -70,19 +70,19 @@ neuro_def neuro_default_def(void) {
     d.forward.amplitude_per_L = 8.3;
     d.forward.tail_ratio = 1.0;
     d.reversal = d.forward;
-    /* Omega turn: a 360 deg ventral bend over 0.7 L travelling back at 0.18 L/s, set off by a
+    /* Omega turn: a 390 deg ventral bend over 0.7 L travelling back at 0.18 L/s, set off by a
      * ventral head swing: the body curls into an Omega and, with self-contact on, the head slides
-     * along the ventral side to the tail region (0.04 L, held 0.8 s at 25 segments) instead of
+     * along the ventral side to the tail region (0.043 L, held 0.57 s at 25 segments) instead of
      * passing through the body; a bend over 0.3 L (the first choice, fitted without contact)
      * brings the head onto the mid-body, where contact stops it 0.27 L from the tail. The recorded
      * omega of kymograms/omega_turn.npy closes to 0.003 L and bends at most 26 /L. Delta: deeper,
-     * 420 deg. */
-    d.omega.angle_rad = 360.0 * M_PI / 180.0;
+     * 400 deg (deeper still, contact pushes the head off the tail sooner: 460 deg holds 0.1 s). */
+    d.omega.angle_rad = 390.0 * M_PI / 180.0;
     d.omega.width_L = 0.7;
     d.omega.speed_L_s = 0.18;
     d.omega.wave_scale = 0.3;
     d.delta = d.omega;
-    d.delta.angle_rad = 420.0 * M_PI / 180.0;
+    d.delta.angle_rad = 400.0 * M_PI / 180.0;
     /* Muscles: Boyle, Berri & Cohen 2012 -- leaky integrators with tau_M = 100 ms (crudely the
      * response of obliquely striated muscle, Milligan et al. 1997). Largest curvature 26 /L: the
      * deepest bend of the recorded omega turn (1.03 rad per 1/25 L, kymograms/omega_turn.npy);
@@ -98,13 +98,15 @@ neuro_def neuro_default_def(void) {
      * (README.md). */
     d.proprio.enabled = 1;
     d.proprio.relax = 1;
-    d.proprio.threshold_per_L = 2.0;
+    d.proprio.threshold_per_L = 1.5;
     d.proprio.field_L = 0.1;
-    d.proprio.head_field_L = 0.3;
+    d.proprio.head_field_L = 0.45;
+    d.proprio.head_region_L = 0.0;
+    d.proprio.min_field_L = 0.2;
     d.proprio.posterior_L = 0.45;
-    d.proprio.amplitude_per_L = 11.2;
+    d.proprio.amplitude_per_L = 8.5;
     d.proprio.ramp_per_L_s = 28.0;
-    d.proprio.tail_ratio = 0.32;
+    d.proprio.tail_ratio = 0.22;
     d.proprio.noise = 0.0;
     d.proprio.bias_sd = 0.3;
     d.proprio.bias_tau_s = 10.0;
@@ -146,6 +148,13 @@ static int check_turn(const neuro_turn_def *t, const char *name, char *err, size
     return WC_OK;
 }
 
+/* The knot interval k (knot[k] <= x <= knot[k + 1]) of arclength x in [0, 1]. */
+static int knot_interval(const neuro_model *m, double x) {
+    int k = 0;
+    while (k < m->njoints && m->knot[k + 1] < x) k++;
+    return k;
+}
+
 int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
                        neuro_model **out, char *err, size_t errlen) {
     if (out) *out = NULL;
@@ -168,6 +177,8 @@ int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
             BAD("proprio.threshold_per_L", "%g is not in (0, muscle.max_curvature_per_L)", p->threshold_per_L);
         if (!(p->field_L > 0 && p->field_L <= 0.5)) BAD("proprio.field_L", "%g is not in (0, 0.5] L", p->field_L);
         if (!(p->head_field_L > 0 && p->head_field_L <= 1)) BAD("proprio.head_field_L", "%g is not in (0, 1] L", p->head_field_L);
+        if (!(p->head_region_L >= 0 && p->head_region_L <= 0.5)) BAD("proprio.head_region_L", "%g is not in [0, 0.5] L", p->head_region_L);
+        if (!(p->min_field_L >= 0 && p->min_field_L <= 1)) BAD("proprio.min_field_L", "%g is not in [0, 1] L", p->min_field_L);
         if (!(p->posterior_L >= 0 && p->posterior_L <= 1)) BAD("proprio.posterior_L", "%g is not in [0, 1] L", p->posterior_L);
         if (!(p->amplitude_per_L > p->threshold_per_L && p->amplitude_per_L <= 100))
             BAD("proprio.amplitude_per_L", "%g must exceed proprio.threshold_per_L (and be <= 100 1/L)", p->amplitude_per_L);
@@ -204,11 +215,19 @@ int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
     m->def = *def;
     m->njoints = njoints;
     m->s = malloc(sizeof(double) * (size_t)njoints);
-    m->field_lo = malloc(sizeof(int) * (size_t)njoints);
-    m->field_hi = malloc(sizeof(int) * (size_t)njoints);
-    m->rfield_lo = malloc(sizeof(int) * (size_t)njoints);
-    m->rfield_hi = malloc(sizeof(int) * (size_t)njoints);
-    if (!m->s || !m->field_lo || !m->field_hi || !m->rfield_lo || !m->rfield_hi) {
+    size_t dn = sizeof(double) * (size_t)(njoints + 1), in = sizeof(int) * (size_t)(njoints + 1);
+    m->fa = malloc(dn);
+    m->fb = malloc(dn);
+    m->ra = malloc(dn);
+    m->rb = malloc(dn);
+    m->fka = malloc(in);
+    m->fkb = malloc(in);
+    m->rka = malloc(in);
+    m->rkb = malloc(in);
+    m->knot = malloc(sizeof(double) * (size_t)(njoints + 2));
+    m->hw = malloc(dn);
+    m->rhw = malloc(dn);
+    if (!m->hw || !m->rhw || !m->s || !m->fa || !m->fb || !m->ra || !m->rb || !m->fka || !m->fkb || !m->rka || !m->rkb || !m->knot) {
         neuro_model_free(m);
         return NOMEM("create");
     }
@@ -226,28 +245,59 @@ int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
         m->def.replay.angles = NULL;
         m->def.replay.nframes = 0;
     }
-    /* Receptive fields (joint index ranges lo..hi). Relaxation units: forward, the joint and
-     * posterior_L behind it, the first unit (j = 0) its head field; reversal, mirrored (the joint
-     * and posterior_L ahead of it, the last unit the tail's field). Copying units: the joints in
-     * [s_j - field_L, s_j); the head unit its head field. */
+    /* Receptive fields as arclength intervals (neuro_priv.h), so that what a unit senses and
+     * what it drives are properties of the body, not of how finely it is cut into segments.
+     * Relaxation units: forward, [s_j, s_j + posterior_L] (cut at the tail); reversal mirrored
+     * ([s_j - posterior_L, s_j]); a field is at least min_field_L long (it reaches forward at
+     * the tail). Copying units: [s_{j-1} - field_L, s_{j-1}]. The head unit (index
+     * njoints): [0, head_field_L], in a reversal [1 - head_field_L, 1]; it drives the muscles of
+     * [0, head_region_L] (reversal: [1 - head_region_L, 1]): each joint's drive there is the
+     * mix of the two units by the share of the joint's cell (from the midpoints to its
+     * neighbours; the end joints' cells reach the ends) in the region. Tying the head unit to
+     * the first joint instead made it drive 1/N of the body: agar crawling 0.40 / 0.48 / 0.54 Hz
+     * at 12 / 25 / 49 segments. */
     const neuro_proprio_def *pd = &def->proprio;
-    for (int j = 0; j < njoints; j++) {
-        int lo = j, hi = j;
-        if (pd->relax || j == 0) {
-            double ext = j == 0 ? pd->head_field_L : pd->posterior_L;
-            while (hi + 1 < njoints && m->s[hi + 1] <= m->s[j] + ext + 1e-12) hi++;
-        } else {
-            hi = j - 1;
-            lo = hi;
-            while (lo > 0 && m->s[lo - 1] >= m->s[j] - pd->field_L - 1e-12) lo--;
+    m->knot[0] = 0.0;
+    for (int j = 0; j < njoints; j++) m->knot[j + 1] = m->s[j];
+    m->knot[njoints + 1] = 1.0;
+    for (int j = 0; j <= njoints; j++) {
+        double a, b;
+        if (j == njoints) {
+            a = 0.0;
+            b = pd->head_field_L;
+        } else if (pd->relax) {
+            a = m->s[j];
+            b = fmin(1.0, a + pd->posterior_L);
+            if (b - a < pd->min_field_L) a = fmax(0.0, b - pd->min_field_L);
+        } else { /* the field_L in front of the joint before (a copying unit sensing its own
+                    joint would hold its side) */
+            b = j > 0 ? m->s[j - 1] : 0.5 * m->s[0];
+            a = fmax(0.0, b - pd->field_L);
+            if (!(b > a)) a = 0.0, b = m->s[0];
         }
-        m->field_lo[j] = lo;
-        m->field_hi[j] = hi;
-        int rlo = j;
-        double rext = j == njoints - 1 ? pd->head_field_L : pd->posterior_L;
-        while (rlo > 0 && m->s[rlo - 1] >= m->s[j] - rext - 1e-12) rlo--;
-        m->rfield_lo[j] = rlo;
-        m->rfield_hi[j] = j;
+        m->fa[j] = a;
+        m->fb[j] = b;
+        m->fka[j] = knot_interval(m, a);
+        m->fkb[j] = knot_interval(m, b);
+        if (j == njoints) {
+            a = 1.0 - pd->head_field_L;
+            b = 1.0;
+        } else {
+            b = m->s[j];
+            a = fmax(0.0, b - pd->posterior_L);
+            if (pd->relax && b - a < pd->min_field_L) b = fmin(1.0, a + pd->min_field_L);
+        }
+        m->ra[j] = a;
+        m->rb[j] = b;
+        m->rka[j] = knot_interval(m, a);
+        m->rkb[j] = knot_interval(m, b);
+    }
+    for (int j = 0; j < njoints; j++) {
+        double lo = j == 0 ? 0.0 : 0.5 * (m->s[j - 1] + m->s[j]);
+        double hi = j == njoints - 1 ? 1.0 : 0.5 * (m->s[j] + m->s[j + 1]);
+        double R = pd->head_region_L;
+        m->hw[j] = fmax(0.0, fmin(hi, R) - lo) / (hi - lo);
+        m->rhw[j] = fmax(0.0, hi - fmax(lo, 1.0 - R)) / (hi - lo);
     }
     *out = m;
     return WC_OK;
@@ -256,10 +306,17 @@ int neuro_model_create(const neuro_def *def, int njoints, const double *s_joint,
 void neuro_model_free(neuro_model *m) {
     if (!m) return;
     free(m->s);
-    free(m->field_lo);
-    free(m->field_hi);
-    free(m->rfield_lo);
-    free(m->rfield_hi);
+    free(m->fa);
+    free(m->fb);
+    free(m->ra);
+    free(m->rb);
+    free(m->fka);
+    free(m->fkb);
+    free(m->rka);
+    free(m->rkb);
+    free(m->knot);
+    free(m->hw);
+    free(m->rhw);
     free(m->replay);
     free(m);
 }
@@ -319,26 +376,36 @@ static double replay_kappa(const neuro_model *m, double s, double tr) {
     return ((1 - a) * v0 + a * v1) / rod;
 }
 
-/* Proprioceptive drive of behaviour b at time t: each unit's side times its drive. The
- * neuromuscular gradient (proprio.tail_ratio, mirrored in a reversal) scales the step drive of
- * copying units, and the rate of the ramp of relaxation units (their cap is the same for all);
- * a turn adds its bend (behaviour_drive). */
+/* The drive of unit k at (direction-relative) arclength s: its side times its amplitude. */
+static double unit_drive(const neuro_model *m, const neuro_state *st, int k, double s, double t) {
+    const neuro_proprio_def *p = &m->def.proprio;
+    double taper = 1.0 + (p->tail_ratio - 1.0) * s;
+    double amp = p->amplitude_per_L;
+    int relax = p->relax || k == m->njoints;
+    if (!relax) amp *= taper;
+    else if (p->ramp_per_L_s > 0 && isfinite(st->ton[k])) {
+        double r = p->ramp_per_L_s * taper * (t - st->ton[k]);
+        if (r < amp) amp = r > 0 ? r : 0.0;
+    } else
+        amp *= taper;
+    return st->sigma[k] * amp;
+}
+
+/* Proprioceptive drive of behaviour b at time t: each joint's unit's drive, mixed with the head
+ * unit's in its region. The neuromuscular gradient (proprio.tail_ratio, mirrored in a reversal)
+ * scales the step drive of copying units, and the rate of the ramp of relaxation units (their
+ * cap is the same for all); a turn adds its bend (behaviour_drive). */
 static void proprio_drive(const neuro_model *m, const neuro_state *st, neuro_behaviour b, double t,
                           double *u) {
     const neuro_def *d = &m->def;
     const neuro_proprio_def *p = &d->proprio;
     int n = m->njoints;
+    const double *hw = b == NEURO_REVERSAL ? m->rhw : m->hw;
+    double uh = unit_drive(m, st, n, 0.0, t);
     for (int j = 0; j < n; j++) {
         double s = b == NEURO_REVERSAL ? 1.0 - m->s[j] : m->s[j];
-        double taper = 1.0 + (p->tail_ratio - 1.0) * s;
-        double amp = p->amplitude_per_L;
-        if (!p->relax) amp *= taper;
-        else if (p->ramp_per_L_s > 0 && isfinite(st->ton[j])) {
-            double r = p->ramp_per_L_s * taper * (t - st->ton[j]);
-            if (r < amp) amp = r > 0 ? r : 0.0;
-        } else
-            amp *= taper;
-        u[j] = st->sigma[j] * amp;
+        double w = p->enabled ? hw[j] : 0.0;
+        u[j] = w * uh + (w < 1.0 ? (1.0 - w) * unit_drive(m, st, j, s, t) : 0.0);
     }
 }
 
@@ -492,15 +559,48 @@ static int proprio_mode(const neuro_model *m, neuro_behaviour b) {
     return 0;
 }
 
+/* Sensed curvature at knot k (knots: 0, the joints, 1; constant from the end joints out). */
+static double knot_value(const neuro_model *m, const double *sensed, int k) {
+    int j = k - 1;
+    if (j < 0) j = 0;
+    if (j > m->njoints - 1) j = m->njoints - 1;
+    return sensed[j];
+}
+
+/* st->cum[k]: the integral of the piecewise-linear sensed curvature from the head to knot k. */
+static void field_integrals(const neuro_model *m, neuro_state *st, const double *sensed) {
+    int nk = m->njoints + 2;
+    st->cum[0] = 0.0;
+    for (int k = 0; k + 1 < nk; k++)
+        st->cum[k + 1] = st->cum[k] + 0.5 * (m->knot[k + 1] - m->knot[k]) *
+                                          (knot_value(m, sensed, k) + knot_value(m, sensed, k + 1));
+}
+
+/* The integral from the head to x, in knot interval k. */
+static double field_at(const neuro_model *m, const neuro_state *st, const double *sensed, double x, int k) {
+    double x0 = m->knot[k], h = m->knot[k + 1] - x0, d = x - x0;
+    double v0 = knot_value(m, sensed, k), v1 = knot_value(m, sensed, k + 1);
+    return st->cum[k] + d * v0 + (h > 0 ? 0.5 * d * d * (v1 - v0) / h : 0.0);
+}
+
+/* The mean sensed curvature over the field [a, b] (field_integrals first), 1/L. */
+static double field_mean(const neuro_model *m, const neuro_state *st, const double *sensed, double a,
+                         double b, int ka, int kb) {
+    return (field_at(m, st, sensed, b, kb) - field_at(m, st, sensed, a, ka)) / (b - a);
+}
+
 static void proprio_update(const neuro_model *m, neuro_state *st, const double *sensed) {
     const neuro_def *d = &m->def;
     const neuro_proprio_def *p = &d->proprio;
     int n = m->njoints;
-    for (int j = 0; j < n; j++) st->late[j] = 0.0;
+    for (int j = 0; j <= n; j++) st->late[j] = 0.0;
+    for (int j = 0; j < n; j++) st->jlate[j] = 0.0;
     int ev = event_at(m, st->t);
     neuro_behaviour b = d->events[ev].behaviour;
     int mode = proprio_mode(m, b);
-    const int *lo = mode > 0 ? m->field_lo : m->rfield_lo, *hi = mode > 0 ? m->field_hi : m->rfield_hi;
+    const double *fa = mode > 0 ? m->fa : m->ra, *fb = mode > 0 ? m->fb : m->rb;
+    const int *ka = mode > 0 ? m->fka : m->rka, *kb = mode > 0 ? m->fkb : m->rkb;
+    if (mode) field_integrals(m, st, sensed);
     if (mode != st->mode) {
         if (st->mode && mode) {
             /* The worm changes direction: the other circuit takes over (the A- and B-type
@@ -508,9 +608,8 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
              * start by relaxing the bend each one senses, and the new wave builds up from the
              * posture; keeping the old circuit's states instead leaves the body in an S that
              * no unit's field crosses a threshold in (a deadlock). */
-            for (int j = 0; j < n; j++) {
-                double c = 0;
-                for (int k = lo[j]; k <= hi[j]; k++) c += sensed[k];
+            for (int j = 0; j <= n; j++) {
+                double c = field_mean(m, st, sensed, fa[j], fb[j], ka[j], kb[j]);
                 double sg = c > 0 ? -1.0 : 1.0;
                 if (sg != st->sigma[j]) {
                     st->sigma[j] = sg;
@@ -518,7 +617,7 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
                 }
             }
         }
-        for (int j = 0; j < n; j++) st->cprev[j] = NAN; /* other fields now: no crossing to date back */
+        for (int j = 0; j <= n; j++) st->cprev[j] = NAN; /* other fields now: no crossing to date back */
         st->mode = mode;
     }
     if (ev != st->event) {
@@ -554,14 +653,12 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
         if (st->bias > 0.9) st->bias = 0.9;
         if (st->bias < -0.9) st->bias = -0.9;
     }
-    double head_before = st->sigma[0];
-    for (int j = 0; j < n; j++) {
-        double c = 0;
-        for (int k = lo[j]; k <= hi[j]; k++) c += sensed[k];
-        c /= (hi[j] - lo[j] + 1);
+    double head_before = st->sigma[n];
+    for (int j = 0; j <= n; j++) {
+        double c = field_mean(m, st, sensed, fa[j], fb[j], ka[j], kb[j]);
         /* the slowly wandering ventral / dorsal bias */
         double thv = st->thr[j] * (1.0 + st->bias), thd = st->thr[j] * (1.0 - st->bias);
-        int relax = p->relax || j == 0;
+        int relax = p->relax || j == n;
         if (relax) {
             if (st->sigma[j] > 0 && c > thv) flip(m, st, j, -1.0, c, thv);
             else if (st->sigma[j] < 0 && c < -thd) flip(m, st, j, 1.0, c, -thd);
@@ -570,10 +667,24 @@ static void proprio_update(const neuro_model *m, neuro_state *st, const double *
         else if (c < -st->thr[j] && st->sigma[j] > 0) flip(m, st, j, -1.0, c, -st->thr[j]);
         st->cprev[j] = c;
     }
-    if (st->turn && mode > 0 && !isfinite(st->turn_t0) && st->sigma[0] > 0 && head_before <= 0 &&
+    if (st->turn && mode > 0 && !isfinite(st->turn_t0) && st->sigma[n] > 0 && head_before <= 0 &&
         ++st->turn_swings >= TURN_SWING)
-        st->turn_t0 = st->ton[0];
+        st->turn_t0 = st->ton[n];
+    /* when each joint's drive switched: its unit's switch, the head unit's where that drives it
+     * (both: the mean by share) */
+    const double *hw = mode > 0 ? m->hw : m->rhw;
+    for (int j = 0; j < n; j++) {
+        double lh = hw[j] > 0 ? st->late[n] : 0.0, lj = hw[j] < 1 ? st->late[j] : 0.0;
+        st->jlate[j] = lh > 0 && lj > 0 ? hw[j] * lh + (1.0 - hw[j]) * lj : lh > 0 ? lh : lj;
+    }
     st->tprev = st->t;
+}
+
+/* The side a joint's units drive it to (the mix of its unit and the head unit), +-1 or 0. */
+static double joint_side(const neuro_model *m, const neuro_state *st, int j) {
+    const double *hw = st->mode < 0 ? m->rhw : m->hw;
+    double v = hw[j] * st->sigma[m->njoints] + (1.0 - hw[j]) * st->sigma[j];
+    return v > 0 ? 1.0 : v < 0 ? -1.0 : 0.0;
 }
 
 static void advance(const neuro_model *m, neuro_state *st, double h, const double *sensed) {
@@ -587,17 +698,17 @@ static void advance(const neuro_model *m, neuro_state *st, double h, const doubl
     for (int j = 0; j < n; j++) {
         double u1 = st->u1[j] / kmax;
         double c0 = st->u[j], c1 = u1;
-        if (prop && st->late[j] > 0) {
-            /* The unit switched st->late[j] seconds before now: the muscles have had the new
+        if (prop && st->jlate[j] > 0) {
+            /* The unit switched st->jlate[j] seconds before now: the muscles have had the new
              * drive that long, and keep it over this step (no ramp from the old one). For
              * piecewise-constant drives this makes the switch time independent of the step. */
-            double ov, od, nv, nd2, w = 1.0 - exp(-st->late[j] / tau);
+            double ov, od, nv, nd2, w = 1.0 - exp(-st->jlate[j] / tau);
             side_inputs(c0, &ov, &od);
             side_inputs(c1, &nv, &nd2);
             st->Av[j] += (nv - ov) * w;
             st->Ad[j] += (nd2 - od) * w;
             c0 = c1;
-        } else if (prop && st->sigma[j] * st->u[j] < 0 && st->sigma[j] * u1 > 0) {
+        } else if (prop && st->u[j] * u1 < 0 && joint_side(m, st, j) * u1 > 0) {
             c0 = c1; /* switched with no crossing time known: the new drive from now on */
         }
         if (d->muscle.compensate) {
@@ -630,20 +741,23 @@ int neuro_state_create(const neuro_model *m, double t0_s, neuro_state **out, cha
     st->u = calloc(1, sz);
     st->u1 = calloc(1, sz);
     st->tmp = calloc(1, sz);
-    st->sigma = calloc(1, sz);
-    st->cprev = malloc(sz);
-    st->late = calloc(1, sz);
-    st->ton = malloc(sz);
-    st->thr = malloc(sz);
-    if (!st->Av || !st->Ad || !st->u || !st->u1 || !st->tmp || !st->sigma || !st->cprev || !st->late ||
+    st->cum = calloc((size_t)n + 2, sizeof(double));
+    size_t su = sz + sizeof(double); /* the units: one per joint and the head unit */
+    st->sigma = calloc(1, su);
+    st->cprev = malloc(su);
+    st->late = calloc(1, su);
+    st->jlate = calloc(1, sz);
+    st->ton = malloc(su);
+    st->thr = malloc(su);
+    if (!st->Av || !st->Ad || !st->u || !st->u1 || !st->tmp || !st->cum || !st->sigma || !st->cprev || !st->late || !st->jlate ||
         !st->ton || !st->thr) {
         neuro_state_free(st);
         return NOMEM("state");
     }
     const neuro_def *d = &m->def;
-    for (int j = 0; j < n; j++) st->cprev[j] = NAN;
-    for (int j = 0; j < n; j++) st->thr[j] = d->proprio.threshold_per_L;
-    for (int j = 0; j < n; j++) st->ton[j] = t0_s - 10.0 * d->muscle.tau_s;
+    for (int j = 0; j <= n; j++) st->cprev[j] = NAN;
+    for (int j = 0; j <= n; j++) st->thr[j] = d->proprio.threshold_per_L;
+    for (int j = 0; j <= n; j++) st->ton[j] = t0_s - 10.0 * d->muscle.tau_s;
     st->mode = 0;
     st->bias = 0;
     st->bias_k = (long)floor(t0_s / BIAS_DT);
@@ -660,6 +774,7 @@ int neuro_state_create(const neuro_model *m, double t0_s, neuro_state **out, cha
         double v = sin(2.0 * M_PI * (m->s[j] / d->forward.wavelength_L - d->forward.frequency_hz * t0_s));
         st->sigma[j] = v >= 0 ? 1.0 : -1.0;
     }
+    st->sigma[n] = sin(2.0 * M_PI * (-d->forward.frequency_hz * t0_s)) >= 0 ? 1.0 : -1.0; /* head */
     /* Pre-roll the muscles over 10 tau with the first behaviour, so the run starts in the
      * periodic steady state. With proprioception the body is assumed to follow its muscles. */
     double tau = d->muscle.tau_s;
@@ -695,9 +810,11 @@ void neuro_state_free(neuro_state *s) {
     free(s->u);
     free(s->u1);
     free(s->tmp);
+    free(s->cum);
     free(s->sigma);
     free(s->cprev);
     free(s->late);
+    free(s->jlate);
     free(s->ton);
     free(s->thr);
     free(s);

@@ -98,7 +98,12 @@ typedef struct neuro_proprio_def {
     int relax;                /* 1 = relaxation units (default), 0 = head switch + copying units */
     double threshold_per_L;   /* switching threshold on the sensed mean curvature, 1/L (2) */
     double field_L;           /* copying units: receptive field anterior to each joint, L (0.1) */
-    double head_field_L;      /* the first unit's field from the first joint back, L (0.3) */
+    double head_field_L;      /* the head unit's field, from the head back, L (0.3) */
+    double head_region_L;     /* the body the head unit drives, from the head back, L (0 =
+                                 none: it only times the turns); the units of the joints there
+                                 drive only what of their cell lies behind it */
+    double min_field_L;       /* relaxation units: shortest field, L (0.2); near the tail (the
+                                 head in a reversal) a field reaches forward to this length */
     double posterior_L;       /* relaxation units: field from the joint back (forward), L (0.45) */
     double amplitude_per_L;   /* largest drive of a unit, 1/L (11.2: 0.7 of the muscles' 16) */
     double ramp_per_L_s;      /* relaxation units: growth of the drive after a switch, 1/L/s
@@ -147,8 +152,8 @@ typedef struct neuro_def {
 } neuro_def;
 
 /* Defaults: proprioceptive relaxation units on (neuro.c, values and their sources there and in
- * README.md), muscles tau = 0.1 s and 26 /L at full activation, omega turn of 360 deg over 0.7 L
- * at 0.18 L/s, delta of 420 deg; the prescribed waves (proprio.enabled = 0) crawl at 0.45 Hz,
+ * README.md), muscles tau = 0.1 s and 26 /L at full activation, omega turn of 390 deg over 0.7 L
+ * at 0.18 L/s, delta of 400 deg; the prescribed waves (proprio.enabled = 0) crawl at 0.45 Hz,
  * 0.65 L, 8.3 /L. One forward event at t = 0, 0.5 s transitions. */
 neuro_def neuro_default_def(void);
 

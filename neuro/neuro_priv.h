@@ -8,10 +8,18 @@ struct neuro_model {
     neuro_def def;     /* copy of the def; def.replay.angles points at replay below */
     int njoints;
     double *s;         /* [njoints] joint arclengths, L */
-    int *field_lo;     /* [njoints] proprioceptive receptive field: joints field_lo..field_hi */
-    int *field_hi;
-    int *rfield_lo;    /* [njoints] the same during reversals (relaxation units, mirrored) */
-    int *rfield_hi;
+    /* Receptive fields as arclength intervals [a, b] (L) of the body's curvature, which a unit
+     * averages as the integral of the piecewise-linear curvature through the joints (constant
+     * from the end joints to the ends) over the interval / its length; ka, kb: the knot
+     * intervals of a and b (knots 0, s[0..njoints-1], 1). Forward and reversal (mirrored). */
+    double *fa, *fb;   /* [njoints + 1] forward fields of the units: one per joint, the last
+                          (index njoints) the head unit */
+    int *fka, *fkb;
+    double *ra, *rb;   /* [njoints + 1] reversal fields (the head unit's at the tail) */
+    int *rka, *rkb;
+    double *hw, *rhw;  /* [njoints] share of each joint's cell in the head unit's region
+                          [0, head_region_L] (reversal: [1 - head_region_L, 1]), 0..1 */
+    double *knot;      /* [njoints + 2] 0, s[0..njoints-1], 1 */
     double *replay;    /* owned copy of the recorded joint angles, or NULL */
 };
 
@@ -21,14 +29,19 @@ struct neuro_state {
     double *u;         /* [njoints] drive / max curvature at time t (uncompensated) */
     double *u1;        /* [njoints] scratch: drive at the new time */
     double *tmp;       /* [njoints] scratch for blending */
-    double *sigma;     /* [njoints] proprioceptive unit states, +-1 */
-    double *cprev;     /* [njoints] sensed field means at the previous update, 1/L (NaN: none) */
-    double *late;      /* [njoints] how long ago (s) a unit that switched at this update crossed
-                          its threshold, by linear interpolation since the previous one; 0 = no
-                          switch */
+    double *cum;       /* [njoints + 2] scratch: integral of the sensed curvature from the head to
+                          each knot, 1 (curvature x L) */
+    double *sigma;     /* [njoints + 1] proprioceptive unit states, +-1 (index njoints: the head
+                          unit) */
+    double *cprev;     /* [njoints + 1] sensed field means at the previous update, 1/L (NaN: none) */
+    double *late;      /* [njoints + 1] how long ago (s) a unit that switched at this update
+                          crossed its threshold, by linear interpolation since the previous one;
+                          0 = no switch */
+    double *jlate;     /* [njoints] the same for each joint's drive (its unit's, or the head
+                          unit's where it drives the joint) */
     double tprev;      /* time of the previous proprioceptive update, s (NaN: none) */
-    double *ton;       /* [njoints] when each unit last switched, s (NaN: not yet) */
-    double *thr;       /* [njoints] each unit's threshold until its next switch (noise), 1/L */
+    double *ton;       /* [njoints + 1] when each unit last switched, s (NaN: not yet) */
+    double *thr;       /* [njoints + 1] each unit's threshold until its next switch (noise), 1/L */
     int mode;          /* proprioceptive mode of the last update: +1 forward, -1 reversal, 0 none */
     unsigned long long rng; /* xorshift64* state of the threshold noise and the bias */
     double bias;       /* ventral (> 0) / dorsal (< 0) bias of the thresholds, fraction */

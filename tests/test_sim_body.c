@@ -273,9 +273,8 @@ static void t_every_scene(void **state) {
         char err[2048];
         scene_default(&sc);
         assert_int_equal(scene_load(g.gl_pathv[i], &sc, err, sizeof err), WC_OK);
-        /* Known gaps of the N comparison, printed, not hidden: a proprioceptive gait's frequency
-         * comes from a network of one unit per joint, which changes with N (agar crawling 0.40 /
-         * 0.48 / 0.54 Hz at 12 / 25 / 49; README.md); the replayed omega bends
+        /* Known gaps of the N comparison, printed, not hidden: the proprioceptive gaits (below);
+         * the replayed omega bends
          * to 38 um radii, which a 12-segment chain (83 um segments) cannot follow, and its
          * collision with itself converges as 1/N^2 from heading -30.4 deg at 25 segments to
          * -31.9 at 49 and 70 (4.5 %). */
@@ -295,10 +294,9 @@ static void t_every_scene(void **state) {
             print_message("%s%-20s overlap            N = %d: %.3f um (%.2f %% of the diameter)\n", ok ? "" : "FAIL ", name,
                           Ns[j], ov, 100 * frac);
         }
-        if (proprio) print_message("SKIP (known gap): %s: the proprioceptive network depends on the number of segments\n", name);
         if (replay) print_message("SKIP (known gap): %s at 12 segments: the recording's bends are finer than its segments\n", name);
         const sim_kinematics *k = &o[2].k;
-        for (int j = replay ? 1 : 0; j < 2 && !proprio; j++) {
+        for (int j = replay ? 1 : 0; j < 2; j++) {
             const sim_kinematics *q = &o[j].k;
             struct { const char *what; double v, ref, floor; } m[] = {
                 {"speed", q->mean_speed_um_s, k->mean_speed_um_s, 0},
@@ -310,6 +308,20 @@ static void t_every_scene(void **state) {
                 {"head-tail distance", q->min_head_tail_distance_body_lengths, k->min_head_tail_distance_body_lengths, 0},
             };
             for (size_t c = 0; c < sizeof m / sizeof m[0]; c++) {
+                /* proprioceptive gaits (README.md): the issue's 3 % is printed as a GAP where
+                 * missed; asserted: frequency and wavelength within 10 % in the scenes that only
+                 * go forward (the first-joint head unit failed that: agar 0.40 / 0.48 / 0.54 Hz
+                 * at 12 / 25 / 49); the other measures and the reversal / turn scenes (reversal
+                 * 12 segments: lambda +57 %) are printed, a known gap */
+                int fwd_only = sc.neuro.nevents == 1 && sc.neuro.events[0].behaviour == NEURO_FORWARD;
+                if (proprio && !within(m[c].v, m[c].ref, 0.03, m[c].floor)) {
+                    int hard = fwd_only && (c == 1 || c == 2) && !within(m[c].v, m[c].ref, 0.10, 0);
+                    if (hard) failures++;
+                    print_message("%s%-20s %-18s N = %d: %10.4g, N = 49: %10.4g (%+.2f %%)\n",
+                                  hard ? "FAIL " : "KNOWN GAP (> 3 %): ", name, m[c].what, Ns[j], m[c].v, m[c].ref,
+                                  100 * (m[c].v / m[c].ref - 1));
+                    continue;
+                }
                 int ok = within(m[c].v, m[c].ref, 0.03, m[c].floor);
                 if (replay && c == 5 && !ok) {
                     print_message("SKIP (known gap): %s heading change in self-contact N = %d: %.4g, N = 49: %.4g (%+.2f %%)\n",
