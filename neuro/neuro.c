@@ -70,19 +70,20 @@ neuro_def neuro_default_def(void) {
     d.forward.amplitude_per_L = 8.3;
     d.forward.tail_ratio = 1.0;
     d.reversal = d.forward;
-    /* Omega turn: a 390 deg ventral bend over 0.7 L travelling back at 0.18 L/s, set off by a
+    /* Omega turn: a 420 deg ventral bend over 0.7 L travelling back at 0.18 L/s, set off by a
      * ventral head swing: the body curls into an Omega and, with self-contact on, the head slides
-     * along the ventral side to the tail region (0.043 L, held 0.57 s at 25 segments) instead of
+     * along the ventral side to the tail region (0.040 L, held 0.33 s at 25 segments) instead of
      * passing through the body; a bend over 0.3 L (the first choice, fitted without contact)
      * brings the head onto the mid-body, where contact stops it 0.27 L from the tail. The recorded
      * omega of kymograms/omega_turn.npy closes to 0.003 L and bends at most 26 /L. Delta: deeper,
-     * 400 deg (deeper still, contact pushes the head off the tail sooner: 460 deg holds 0.1 s). */
-    d.omega.angle_rad = 390.0 * M_PI / 180.0;
+     * 440 deg. The hold is sensitive to the bend: deeper, contact pushes the head off the tail
+     * sooner; shallower, the head stops short of it. */
+    d.omega.angle_rad = 420.0 * M_PI / 180.0;
     d.omega.width_L = 0.7;
     d.omega.speed_L_s = 0.18;
     d.omega.wave_scale = 0.3;
     d.delta = d.omega;
-    d.delta.angle_rad = 400.0 * M_PI / 180.0;
+    d.delta.angle_rad = 440.0 * M_PI / 180.0;
     /* Muscles: Boyle, Berri & Cohen 2012 -- leaky integrators with tau_M = 100 ms (crudely the
      * response of obliquely striated muscle, Milligan et al. 1997). Largest curvature 26 /L: the
      * deepest bend of the recorded omega turn (1.03 rad per 1/25 L, kymograms/omega_turn.npy);
@@ -104,7 +105,7 @@ neuro_def neuro_default_def(void) {
     d.proprio.head_region_L = 0.0;
     d.proprio.min_field_L = 0.2;
     d.proprio.posterior_L = 0.45;
-    d.proprio.amplitude_per_L = 8.5;
+    d.proprio.amplitude_per_L = 8.7;
     d.proprio.ramp_per_L_s = 28.0;
     d.proprio.tail_ratio = 0.22;
     d.proprio.noise = 0.0;

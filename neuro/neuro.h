@@ -152,8 +152,8 @@ typedef struct neuro_def {
 } neuro_def;
 
 /* Defaults: proprioceptive relaxation units on (neuro.c, values and their sources there and in
- * README.md), muscles tau = 0.1 s and 26 /L at full activation, omega turn of 390 deg over 0.7 L
- * at 0.18 L/s, delta of 400 deg; the prescribed waves (proprio.enabled = 0) crawl at 0.45 Hz,
+ * README.md), muscles tau = 0.1 s and 26 /L at full activation, omega turn of 420 deg over 0.7 L
+ * at 0.18 L/s, delta of 440 deg; the prescribed waves (proprio.enabled = 0) crawl at 0.45 Hz,
  * 0.65 L, 8.3 /L. One forward event at t = 0, 0.5 s transitions. */
 neuro_def neuro_default_def(void);
 
