@@ -3,8 +3,10 @@
  *
  * Proprioception (neuro_proprio_def; default relax = 1, after Boyle, Berri & Cohen 2012, "BBC").
  * Every joint j carries a bistable unit sigma_j = +-1 (ventral / dorsal drive). It senses the
- * mean curvature c_j of its field -- its own joint and posterior_L behind it in forward
- * movement, ahead of it in a reversal; the first unit head_field_L from the head -- and turns
+ * mean curvature c_j of its field -- the arclength from its joint to posterior_L behind it in
+ * forward movement, ahead of it in a reversal, at least min_field_L long; a separate head unit
+ * senses head_field_L from the head and drives head_region_L of the body (0: it only times the
+ * turns) -- and turns
  * to the other side once the body has bent past the threshold on the side it drives
  * (sigma = +1 and c > threshold: dorsal; sigma = -1 and c < -threshold: ventral). So each unit
  * is a relaxation oscillator whose half period is the time the body takes to bend its field
@@ -26,9 +28,11 @@
  * the muscles are given the new drive since then (exact for a drive constant between switches),
  * so the gait does not depend on the time step (tests/test_sim_numerics.c).
  * What it does (README.md "Simulated vs real worms"): with the default body (EI 1.5e-14 N m^2,
- * eta 1e-16 N m^2 s) 0.48 Hz, 0.68 L, 7.6 /L, 230 um/s on 2 % agar; 1.56 Hz, 1.50 L, 3.2 /L in
- * buffer; Fang-Yen et al. 2010's gait curve: frequency and wavelength within 23 % at every
- * viscosity, curvature amplitude within 24 % except at 28 Pa s (-33 %) (gait-sweep.scene).
+ * eta 1e-16 N m^2 s) 0.445 Hz, 0.63 L, 6.5 /L, 210 um/s on 2 % agar; 1.72 Hz, 1.49 L, 2.5 /L
+ * in buffer; Fang-Yen et al. 2010's gait curve: frequency and wavelength within 24 % at every
+ * viscosity, curvature amplitude within 26 % except at 121.6 mPa s (-36 %) and 28 Pa s (-33 %)
+ * (gait-sweep.scene). Fields, the head unit's region and min_field_L are arclengths, so the gait
+ * does not depend on the number of segments (README.md gives what remains).
  * relax = 0 keeps the first model: a head relaxation unit, every other unit copying the sign of
  * the bend of the field_L in front of it (its frequency fell later than the worm's and its
  * amplitude trend was inverted).

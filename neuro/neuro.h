@@ -90,9 +90,9 @@ typedef struct neuro_muscle_def {
  * switched by the curvature the body actually has over its receptive field, so frequency,
  * wavelength and amplitude come out of the body's mechanics and the medium.
  *   relax = 1 (default, after Boyle, Berri & Cohen 2012): every unit is a relaxation switch
- *            that turns to the other side once the mean curvature of its field -- its own joint
- *            and posterior_L behind it (ahead of it in a reversal); the first unit head_field_L
- *            -- has bent past the threshold on the side it drives. The drive grows at
+ *            that turns to the other side once the mean curvature of its field -- the arclength
+ *            from its joint to posterior_L behind it (ahead of it in a reversal), at least
+ *            min_field_L; the head unit's head_field_L from the head -- has bent past the threshold on the side it drives. The drive grows at
  *            ramp_per_L_s after a switch, up to amplitude_per_L (0 = at once).
  *   relax = 0 (the first model): the head unit is such a switch on its head field, every
  *            other unit copies the side of the bend of the field_L in front of it.
