@@ -267,6 +267,22 @@ if [ $have_shared = 1 ]; then
   run compare_eigen compare shared/eigenworms/N2_2010-10-01___11_43_48.mat shared/kymograms/omega_turn.npy --json --frames 400
 fi
 
+# ---- convert ------------------------------------------------------------------------------------------
+run convert_help convert --help
+run convert_noout convert fix/render/tiny.wcon
+run convert_badfmt convert fix/render/tiny.wcon -o o/convert_badfmt/x.avi
+run convert_missing convert nope.wcon -o o/convert_missing/x.wcon
+run convert_run_wcon convert o/run_forward_full/worm.wcon -o o/convert_run_wcon/w.wcon
+run convert_run_rt convert o/convert_run_wcon/w.wcon -o o/convert_run_rt/w.wcon
+run convert_run_info info o/convert_run_rt/w.wcon
+run convert_run_hdf5 convert o/run_forward_full/worm.wcon -o o/convert_run_hdf5/w_featuresN.hdf5 --from 1 --to 3
+run convert_run_csv convert o/run_forward_full/worm.wcon -o o/convert_run_csv/w.csv --frames 20
+gen_run convert_gen convert gen/tierpsy_featuresN.hdf5 --worm 7 -o o/convert_gen/w.wcon
+if [ $have_shared = 1 ]; then
+  run convert_cb convert shared/wt2/CB4853_short_features.mat -o o/convert_cb/cb.wcon
+  run convert_cb_h5 convert shared/wt2/CB4853_short.wcon -o o/convert_cb_h5/cb_featuresN.hdf5 --frames 100
+fi
+
 # ---- calibrate ----------------------------------------------------------------------------------------
 run calibrate_help calibrate --help
 run calibrate_noargs calibrate
