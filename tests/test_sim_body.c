@@ -273,9 +273,8 @@ static void t_every_scene(void **state) {
         char err[2048];
         scene_default(&sc);
         assert_int_equal(scene_load(g.gl_pathv[i], &sc, err, sizeof err), WC_OK);
-        /* Known gaps of the N comparison, printed, not hidden: a proprioceptive gait's frequency
-         * comes from a network of one unit per joint, which changes with N (agar crawling 0.40 /
-         * 0.48 / 0.54 Hz at 12 / 25 / 49; README.md); the replayed omega bends
+        /* Known gaps of the N comparison, printed, not hidden: the proprioceptive gaits (below);
+         * the replayed omega bends
          * to 38 um radii, which a 12-segment chain (83 um segments) cannot follow, and its
          * collision with itself converges as 1/N^2 from heading -30.4 deg at 25 segments to
          * -31.9 at 49 and 70 (4.5 %). */
@@ -295,18 +294,18 @@ static void t_every_scene(void **state) {
             print_message("%s%-20s overlap            N = %d: %.3f um (%.2f %% of the diameter)\n", ok ? "" : "FAIL ", name,
                           Ns[j], ov, 100 * frac);
         }
-        if (proprio) {
-            /* the network's N-dependence is the gait's (sim-gait's); the body, drag, contact and
-             * written centreline are checked on the same scene with its prescribed waves */
-            print_message("SKIP (known gap): %s: the proprioceptive network depends on the number of segments; "
-                          "checked with the scene's prescribed waves instead\n",
-                          name);
+        /* proprioceptive scenes twice: pass 0 the gait itself (sim-gait's network), pass 1 the
+         * scene's prescribed waves (the body, drag, contact and written centreline, sim-mech's) */
+        for (int pass = 0; pass < (proprio ? 2 : 1); pass++) {
+        if (pass == 1) {
+            print_message("%s: checked with the scene's prescribed waves too\n", name);
             const char *const pres[] = {"proprio.enabled=0", NULL};
             for (int j = 0; j < 3; j++) {
                 sim_recording_free(&o[j].r);
                 assert_int_equal(run_scene_sets(g.gl_pathv[i], Ns[j], pres, &o[j]), 0);
             }
         }
+        int gait = proprio && pass == 0;
         if (replay) print_message("SKIP (known gap): %s at 12 segments: the recording's bends are finer than its segments\n", name);
         const sim_kinematics *k = &o[2].k;
         for (int j = replay ? 1 : 0; j < 2; j++) {
@@ -321,12 +320,26 @@ static void t_every_scene(void **state) {
                 {"head-tail distance", q->min_head_tail_distance_body_lengths, k->min_head_tail_distance_body_lengths, 0},
             };
             for (size_t c = 0; c < sizeof m / sizeof m[0]; c++) {
+                /* proprioceptive gaits (README.md): the issue's 3 % is printed as a GAP where
+                 * missed; asserted: frequency and wavelength within 10 % in the scenes that only
+                 * go forward (the first-joint head unit failed that: agar 0.40 / 0.48 / 0.54 Hz
+                 * at 12 / 25 / 49); the other measures and the reversal / turn scenes (reversal
+                 * 12 segments: lambda +57 %) are printed, a known gap */
+                int fwd_only = sc.neuro.nevents == 1 && sc.neuro.events[0].behaviour == NEURO_FORWARD;
+                if (gait && !within(m[c].v, m[c].ref, 0.03, m[c].floor)) {
+                    int hard = fwd_only && (c == 1 || c == 2) && !within(m[c].v, m[c].ref, 0.10, 0);
+                    if (hard) failures++;
+                    print_message("%s%-20s %-18s N = %d: %10.4g, N = 49: %10.4g (%+.2f %%)\n",
+                                  hard ? "FAIL " : "KNOWN GAP (> 3 %): ", name, m[c].what, Ns[j], m[c].v, m[c].ref,
+                                  100 * (m[c].v / m[c].ref - 1));
+                    continue;
+                }
                 int ok = within(m[c].v, m[c].ref, 0.03, m[c].floor);
                 /* known gaps of the prescribed-wave check, measured (sim-mech, session 3): at 12
                  * segments swimming speed and slip -3.9 %, the reversal's heading +20 %; the
                  * smallest head-tail distance of a turn in contact (~0.03 L) +15..+32 % against 49
                  * segments; the reversal's heading at 25 segments +4.8 % */
-                int gap = proprio && !ok &&
+                int gap = pass == 1 && !ok &&
                           (j == 0 || (c == 6 && k->min_head_tail_distance_body_lengths < 0.1) || c == 5);
                 if (gap) {
                     print_message("SKIP (known gap): %s (prescribed waves) %s N = %d: %.4g, N = 49: %.4g (%+.2f %%)\n",
@@ -342,6 +355,7 @@ static void t_every_scene(void **state) {
                 print_message("%s%-20s %-18s N = %d: %10.4g, N = 49: %10.4g (%+.2f %%)\n", ok ? "" : "FAIL ", name,
                               m[c].what, Ns[j], m[c].v, m[c].ref, 100 * (m[c].v / m[c].ref - 1));
             }
+        }
         }
         for (int j = 0; j < 3; j++) sim_recording_free(&o[j].r);
     }
