@@ -103,8 +103,6 @@
     X(H5Pget_userblock) \
     X(H5dont_atexit) \
     X(H5Dget_chunk_info_by_coord) \
-    X(H5Pget_filter2) \
-    X(H5Pget_nfilters) \
     /* end */
 
 typedef struct io_hdf5_api {
@@ -212,7 +210,5 @@ int io_hdf5_load(char *err, size_t errlen);
 #define H5Pget_userblock (*io_hdf5.H5Pget_userblock)
 #define H5dont_atexit (*io_hdf5.H5dont_atexit)
 #define H5Dget_chunk_info_by_coord (*io_hdf5.H5Dget_chunk_info_by_coord)
-#define H5Pget_filter2 (*io_hdf5.H5Pget_filter2)
-#define H5Pget_nfilters (*io_hdf5.H5Pget_nfilters)
 #endif
 #endif
