@@ -4,7 +4,7 @@
  *
  * Worm Tracker 2 features (Schafer lab; aexbrown/modes2movement demo data):
  *   worm.posture.skeleton.x, .y   npts x nframes, um, point 1 = head, NaN = no skeleton
- *   info.video.resolution.fps     frame rate (required; finite, > 0); t = frame / fps, frame from 0
+ *   info.video.resolution.fps     frame rate (required; 1e-6 to 1e6 per s); t = frame / fps, frame from 0
  *   worm.morphology.length        per-frame length (um); length_um = mean of the finite values
  *   info.experiment.worm.*        strain, ventralSide, agarSide, ... (strings -> metadata_json)
  *
@@ -707,7 +707,7 @@ static int read_wt2(const char *path, const io_read_def *def, io_recording *rec,
                                                                                    : class_name(vfps));
         goto done;
     }
-    if (!isfinite(fps) || fps <= 0) {
+    if (!isfinite(fps) || fps < 1e-6 || fps > 1e6) { /* (a fuzzed 1.4e-308 made t = f / fps infinite) */
         rc = wc_fail(WC_EVALUE, err, errlen, "%s: info.video.resolution.fps: %g is not a valid frame rate",
                      path, fps);
         goto done;
