@@ -59,7 +59,9 @@ int wcon_convert_file(fparse *P) {
         size_t p = w->conv_p;
         /* "@wormcrawl" widths: lengths in x's unit (our writer: um for both) */
         if (w->wd_on && !IS_ONE(f[UK_X]))
-            for (size_t j = p; j < w->wd.n; j++) w->wd.v[j] = apply(f[UK_X], w->wd.v[j]);
+            for (size_t j = p; j < w->wd.n; j++)
+                if (isinf(w->wd.v[j] = apply(f[UK_X], w->wd.v[j])))
+                    return PERR(P, WC_EFORMAT, "worm \"%s\": a width overflows when converted to micrometres", w->id), -1;
         if (IS_ONE(f[UK_T]) && IS_ONE(f[UK_X]) && IS_ONE(f[UK_Y]) && !(P->used_o && w->ox.on) && !w->src.on &&
             !(P->used_c && w->cx.on)) { /* nothing to convert (um and s already) */
             for (size_t fi = w->conv_f; fi < w->t.n; fi++) p += (size_t)w->cnt.v[fi];
@@ -79,15 +81,22 @@ int wcon_convert_file(fparse *P) {
             }
             size_t k = (size_t)w->cnt.v[fi];
             double *x = w->x.v + p, *y = w->y.v + p;
+            int inf = isinf(w->t.v[fi]);
             for (size_t j = 0; j < k; j++) {
                 x[j] = apply(fx, x[j]) + ox;
                 y[j] = apply(fy, y[j]) + oy;
+                inf |= isinf(x[j]) | isinf(y[j]);
             }
             p += k;
             if (w->cx.on && P->used_c) {
                 w->cx.d.v[fi] = apply(f[UK_CX], w->cx.d.v[fi]) + ox;
                 w->cy.d.v[fi] = apply(f[UK_CY], w->cy.d.v[fi]) + oy;
+                inf |= isinf(w->cx.d.v[fi]) | isinf(w->cy.d.v[fi]);
             }
+            /* a finite number in the file's unit can overflow in um or s (0.54e308 mm) */
+            if (inf)
+                return PERR(P, WC_EFORMAT, "worm \"%s\", frame %zu: a value overflows when converted to micrometres and seconds",
+                            w->id, fi), -1;
         }
         w->conv_f = w->t.n;
         w->conv_p = p;
